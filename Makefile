@@ -1,0 +1,37 @@
+# pt_control: the two commands of README.md, and friends.
+#   make demo [EXAMPLE=1|1-guas|1-song|2|2-noise|3|3-tp3|3-tp4]   closed-loop demo (3 nodes, bag, plot)
+#   make test                                                      full test suite
+SHELL := /bin/bash
+VENV ?= $(CURDIR)/.venv
+EXAMPLE ?= 1
+RUN := tools/with_env.sh $(VENV)
+STAMP := $(VENV)/.pt_control_installed
+SOURCES := $(shell find src -name '*.py' -o -name '*.xml' -o -name '*.yaml' -o -name '*.cfg' | sort)
+
+.PHONY: setup build demo test test-core bench clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt requirements-python.txt tools/bootstrap.sh
+	tools/bootstrap.sh $(VENV)
+
+ros2_ws/install/.built: $(STAMP) $(SOURCES)
+	cd ros2_ws && ../$(RUN) colcon build --event-handlers console_cohesion- summary+ > /dev/null
+	touch $@
+
+build: ros2_ws/install/.built
+
+demo: build
+	$(RUN) python -m pt_bringup.demo --example $(EXAMPLE)
+
+test: build
+	$(RUN) python -m pytest
+
+test-core: build
+	$(RUN) python -m pytest src/pt_core/test
+
+bench: build
+	$(RUN) python benchmarks/bench_laws.py
+
+clean:
+	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

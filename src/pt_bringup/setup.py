@@ -1,0 +1,27 @@
+"""ament_python package pt_bringup: Parameter files, launch files, demo runner and rosbag tools of pt_control."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "pt_bringup"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="pt_control maintainers",
+    maintainer_email="maintainers@pt-control.invalid",
+    description="Parameter files, launch files, demo runner and rosbag tools of pt_control.",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={"console_scripts": ["record_node = pt_bringup.record_node:main", "pt-record = pt_bringup.record_node:main", "pt-replay = pt_bringup.replay:main", "pt-plot = pt_bringup.plot_bag:main", "pt-export = pt_bringup.export_bag:main", "demo = pt_bringup.demo:main"]},
+)

@@ -1,0 +1,145 @@
+"""The laws Example 1 compares against (Fig. 2).
+
+* :class:`LinearStateFeedback`: u = -K x.  Theorem 1 with r = 0 and h the
+  identity (the a, b -> 0 limit of Property 2) is linear; its gain for order n
+  is :func:`ntv_linear_limit_gains` (for n = 3: K = [k^3 + 2k, 3k^2 + 2, 3k]).
+* :class:`Song2017`: the linear prescribed-time law of Song et al. (2017) as
+  quoted in Example 1, generalised to order n:
+
+  .. math::
+
+      \\mu_0 = (t_p/(t_p - t))^{m},\\ v = t_p/(t_p - t),\\ w_1 = \\mu_0 x_1,\\
+      w_1^{(i)} = \\sum_{j\\le i} \\binom{i}{j}\\mu_0^{(j)} x_{1+i-j},
+
+      u = -\\sum_{j=1}^{n}\\binom{n}{j}\\frac{\\mu_0^{(j)}}{\\mu_0} x_{n+1-j}
+          - v^{e}\\sum_{i=1}^{n-1} k_i w_1^{(i)} - k\\,s,\\quad
+      s = w_1^{(n-1)} + \\sum_{i=1}^{n-1} k_i w_1^{(i-1)},
+
+  with m = n + 1 (the paper's exponent 4 for n = 3).  The paper prints
+  e = +4 ("printed" reading) and the ratio :math:`\\mu_0^{(k)}/\\mu` (read
+  :math:`\\mu_0^{(k)}/\\mu_0`, errata 7).  We implement e = -m by default
+  ("corrected" reading): then :math:`\\mu_0 v^{-m} = 1` and the closed loop is
+  exactly :math:`\\dot s = -k\\mu_0 s` with
+  :math:`w_1^{(n-1)} + k_{n-1}w_1^{(n-2)} + \\dots + k_1 w_1 = s`, the
+  structure of Song et al.; the printed reading is extremely stiff
+  (|u| ~ 5e5 near tp).  After the switch time u = 0 (the state is at the
+  origin; the paper gives no post-tp law for this baseline).
+"""
+
+from __future__ import annotations
+
+from math import comb
+from typing import Sequence
+
+import numpy as np
+
+from .control import ControlOutput, check_u_max, saturate
+from .jet import chain_function
+from .schedule import PHASE_ASYMPTOTIC, PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
+from .validation import require_choice, require_int_range, require_positive, require_vector
+
+__all__ = ["ntv_linear_limit_gains", "LinearStateFeedback", "Song2017"]
+
+
+def ntv_linear_limit_gains(n: int, k: float) -> np.ndarray:
+    """K of the r = 0 law of Theorem 1 with h(z) = z (a, b -> 0), a = 0.
+
+    Computed by running the compiled recursion with the identity in place of h
+    on the unit vectors (the law is then linear, so this is exact).
+    """
+    n = require_int_range("order", n, 1, 50)
+    k = require_positive("linear.k", k)
+    cf = chain_function(n, 0, linear=True)
+    eye = np.eye(n)
+    return np.array([cf.scalar(0.0, tuple(eye[j]), k, 1.0, 1.0)[1][-1] for j in range(n)])
+
+
+class LinearStateFeedback:
+    """u = -K x (the GUAS baseline of Example 1), no phase switch.
+
+    Parameters
+    ----------
+    gains : sequence of float
+        K, length n.
+    u_max : float
+        Actuator limit; <= 0 means none.
+    """
+
+    def __init__(self, gains: Sequence[float], u_max: float = 0.0) -> None:
+        self.K = tuple(require_vector("linear.gains", gains, min_length=1).tolist())
+        self.n = len(self.K)
+        self.u_max = check_u_max(u_max)
+
+    def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
+        """u = -K x."""
+        u_raw = -sum(ki * xi for ki, xi in zip(self.K, x))
+        return ControlOutput(saturate(u_raw, self.u_max), PHASE_ASYMPTOTIC, 0.0, u_raw)
+
+    def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Vectorised u for states of shape (n, N)."""
+        u = -(np.asarray(self.K) @ np.asarray(x, dtype=float))
+        return np.clip(u, -self.u_max, self.u_max) if self.u_max > 0 else u
+
+
+class Song2017:
+    """Song et al. (2017) linear prescribed-time law, as quoted in Example 1.
+
+    Parameters
+    ----------
+    n : int
+        Order, >= 2.
+    tp : float
+        Prescribed time (Example 1 uses 6.2 s).
+    k : float
+        Gain of s (Example 1: 1).
+    gains : sequence of float
+        k_1..k_{n-1} (Example 1: k1 = k2 = 0.6); s^(n-1) + k_{n-1} s^(n-2) + ... + k_1
+        should be Hurwitz.
+    reading : {"corrected", "printed"}
+        Exponent of v: -m (default) or +m as printed.
+    switch_before, freeze_before : float
+        Guard, see :class:`pt_core.schedule.PhaseSchedule`.
+    u_max : float
+        Actuator limit; <= 0 means none.
+    """
+
+    def __init__(self, n: int, tp: float, k: float, gains: Sequence[float],
+                 reading: str = "corrected", switch_before: float = 0.0,
+                 freeze_before: float = 0.0, u_max: float = 0.0) -> None:
+        self.n = require_int_range("order", n, 2, 50)
+        self.k = require_positive("song2017.k", k)
+        self.gains = tuple(require_vector("song2017.gains", gains, length=self.n - 1).tolist())
+        self.reading = require_choice("song2017.reading", reading, ("corrected", "printed"))
+        self.m = self.n + 1
+        self.exponent = -self.m if reading == "corrected" else self.m
+        self.schedule = PhaseSchedule(tp, switch_before, freeze_before)
+        self.u_max = check_u_max(u_max)
+        # mu0^(j) / mu0 = m (m+1) ... (m+j-1) / (tp - t)^j
+        self._rising = [float(np.prod([self.m + i for i in range(j)])) for j in range(self.n + 1)]
+
+    def _raw(self, t: float, x: np.ndarray):
+        n, m, tp = self.n, self.m, self.schedule.tp
+        mu = self.schedule.mu(t)            # 1/(tp - t), guarded
+        v = tp * mu
+        mu0 = v ** m
+        d = [mu0 * self._rising[j] * mu ** j for j in range(n + 1)]   # mu0^(j)
+        w = [sum(comb(i, j) * d[j] * x[i - j] for j in range(i + 1)) for i in range(n)]
+        s = w[n - 1] + sum(self.gains[i - 1] * w[i - 1] for i in range(1, n))
+        ff = sum(comb(n, j) * self._rising[j] * mu ** j * x[n - j] for j in range(1, n + 1))
+        u = -ff - v ** self.exponent * sum(self.gains[i - 1] * w[i] for i in range(1, n)) - self.k * s
+        return u, mu
+
+    def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
+        """u of Song et al. before the switch time, 0 after."""
+        if self.schedule.phase(t) == PHASE_PRESCRIBED:
+            u_raw, mu = self._raw(t, [float(v) for v in x])
+            return ControlOutput(saturate(u_raw, self.u_max), PHASE_PRESCRIBED, mu, u_raw)
+        return ControlOutput(0.0, PHASE_POST, 0.0, 0.0)
+
+    def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Vectorised u for states of shape (n, N)."""
+        x = np.asarray(x, dtype=float)
+        if self.schedule.phase(t) != PHASE_PRESCRIBED:
+            return np.zeros(x.shape[1:])
+        u, _ = self._raw(t, x)
+        return np.clip(u, -self.u_max, self.u_max) if self.u_max > 0 else u

@@ -1,0 +1,140 @@
+"""Nonlinear time-varying (NTV) state feedback: Theorem 1, eqs. (7)-(9), and Remark 3.
+
+.. math::
+
+    z = x + J_n^T\\Phi,\\quad \\Phi = J_n^T(\\dot\\Phi + z) + k\\mu^r H(z),\\quad
+    u = -B^T(\\mathcal{L}_n(a) x + \\Phi) = -a\\cdot x - \\phi_n,
+
+with :math:`\\mu = 1/(t_p - t)`.  The closed loop is
+:math:`\\dot z = (J_n - J_n^T) z - k\\mu^r H(z)` (eq. 10).
+
+* r = 0, k > 0: GUAS (near-exponential for small a, b) — :data:`PHASE_ASYMPTOTIC`.
+* r = 1, k > n: PT-GUAS on [0, tp); from the switch time on, the r = 0 law
+  with gain ``k_post`` (Remark 3, which uses k = n + 1 before and 1 after;
+  errata 6: both are parameters here).
+
+Theorem 2 (eq. 32) is this same law evaluated on the observer's estimate:
+use :class:`NTVStateFeedback` with ``x = xhat``.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .control import ControlOutput, check_u_max, saturate
+from .hfunc import check_h_params
+from .jet import chain_function
+from .schedule import PHASE_ASYMPTOTIC, PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
+from .validation import require_int_range, require_positive, require_vector
+
+__all__ = ["NTVStateFeedback", "ntv_auxiliary"]
+
+
+def ntv_auxiliary(x: Sequence[float], mu: float, k: float, h_a: float, h_b: float,
+                  r: int = 1):
+    """The auxiliary vectors of eq. (8) at one instant.
+
+    Parameters
+    ----------
+    x : sequence of float
+        State, length n.
+    mu : float
+        Value of mu = 1/(tp - t) (ignored for r = 0).
+    k, h_a, h_b : float
+        Gain and shape of h.
+    r : {0, 1}
+        Exponent of mu.
+
+    Returns
+    -------
+    (tuple, tuple, float)
+        ``(z_1..z_n)``, ``(phi_1..phi_n)`` and :math:`\\dot\\phi_{n-1}`.
+    """
+    return chain_function(len(x), r).scalar(mu, tuple(float(v) for v in x), k, h_a, h_b)
+
+
+class NTVStateFeedback:
+    """Theorem 1 law with the Remark 3 phase switch and sampled-data guard.
+
+    Parameters
+    ----------
+    n : int
+        System order, >= 1.
+    a : sequence of float
+        System vector (last row of A), length n.
+    k : float
+        Gain before the switch (r = 1 needs k > n unless ``allow_low_gain``).
+    h_a, h_b : float
+        Shape of h, 0 < h_b <= h_a.
+    r : {0, 1}
+        1: prescribed time with tp; 0: asymptotic for all t.
+    tp : float, optional
+        Prescribed time (needed for r = 1).
+    k_post : float
+        Gain of the r = 0 law used from the switch time on.
+    switch_before, freeze_before : float
+        Guard, see :class:`pt_core.schedule.PhaseSchedule`.
+    u_max : float
+        Actuator limit; <= 0 means none.
+    allow_low_gain : bool
+        Accept k <= n with r = 1 (outside Theorem 1's conditions).
+    """
+
+    def __init__(self, n: int, a: Sequence[float], k: float, h_a: float, h_b: float,
+                 r: int = 1, tp: float | None = None, k_post: float = 1.0,
+                 switch_before: float = 0.0, freeze_before: float = 0.0,
+                 u_max: float = 0.0, allow_low_gain: bool = False) -> None:
+        self.n = require_int_range("order", n, 1, 50)
+        self.a = tuple(require_vector("system.a", a, length=self.n).tolist())
+        self.r = require_int_range("ntv.r", r, 0, 1)
+        self.k = require_positive("ntv.k", k)
+        if self.r == 1 and self.k <= self.n and not allow_low_gain:
+            raise ValueError(
+                f"ntv.k: must be > order n = {self.n} when r = 1 (Theorem 1, 2)), got {self.k}"
+                " (set ntv.allow_low_gain to override)")
+        self.h_a, self.h_b = check_h_params(h_a, h_b, "ntv")
+        self.k_post = require_positive("ntv.k_post", k_post)
+        self.u_max = check_u_max(u_max)
+        self.schedule = PhaseSchedule(tp, switch_before, freeze_before) if self.r == 1 else None
+        if self.r == 1 and tp is None:
+            raise ValueError("tp: required when ntv.r = 1")
+        self._pre = chain_function(self.n, self.r)
+        self._post = chain_function(self.n, 0)
+        self._a_arr = np.asarray(self.a)
+
+    def _ax(self, x: Sequence[float]) -> float:
+        s = 0.0
+        for ai, xi in zip(self.a, x):
+            s += ai * xi
+        return s
+
+    def law_parts(self, t: float, x: Sequence[float]):
+        """Phase, mu and the auxiliary vectors used at time t (for diagnostics)."""
+        if self.schedule is None:
+            return PHASE_ASYMPTOTIC, 0.0, self._pre.scalar(0.0, x, self.k, self.h_a, self.h_b)
+        if self.schedule.phase(t) == PHASE_PRESCRIBED:
+            mu = self.schedule.mu(t)
+            return PHASE_PRESCRIBED, mu, self._pre.scalar(mu, x, self.k, self.h_a, self.h_b)
+        return PHASE_POST, 0.0, self._post.scalar(0.0, x, self.k_post, self.h_a, self.h_b)
+
+    def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
+        """u = -a.x - phi_n at time t (eq. 9), with the phase switch and guard."""
+        phase, mu, (_, phi, _) = self.law_parts(t, x)
+        u_raw = -self._ax(x) - phi[-1]
+        return ControlOutput(saturate(u_raw, self.u_max), phase, mu, u_raw)
+
+    def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Vectorised u for states ``x`` of shape (n, N)."""
+        x = np.asarray(x, dtype=float)
+        if self.schedule is None:
+            _, phi, _ = self._pre.vector(0.0, x, self.k, self.h_a, self.h_b)
+        elif self.schedule.phase(t) == PHASE_PRESCRIBED:
+            _, phi, _ = self._pre.vector(self.schedule.mu(t), x, self.k, self.h_a, self.h_b)
+        else:
+            _, phi, _ = self._post.vector(0.0, x, self.k_post, self.h_a, self.h_b)
+        u = -(self._a_arr @ x) - phi[-1]
+        if self.u_max > 0.0:
+            u = np.clip(u, -self.u_max, self.u_max)
+        return u

@@ -1,0 +1,155 @@
+"""Plants in canonical form (eq. 1) with disturbances and measurement noise.
+
+.. math::
+
+    \\dot x = (J_n + \\mathcal{L}_n(a)) x + B(u + d(x, t)),\\qquad y = c\\cdot x + \\eta(t)
+
+i.e. :math:`\\dot x_i = x_{i+1}` (i < n), :math:`\\dot x_n = a\\cdot x + u + d(x, t)`.
+The plant is integrated between samples with classic RK4 sub-steps and the
+control held (zero-order hold), exactly as the ROS plant node does: both call
+:meth:`CanonicalPlant.step`.  Everything is deterministic given the seeds.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .validation import (require_choice, require_finite, require_int_range, require_nonnegative,
+                         require_vector)
+
+__all__ = ["Disturbance", "MeasurementNoise", "CanonicalPlant", "DISTURBANCE_TYPES", "NOISE_TYPES"]
+
+DISTURBANCE_TYPES = ("none", "example3", "sinusoids")
+NOISE_TYPES = ("none", "sine", "gaussian")
+
+
+class Disturbance:
+    """Matched disturbance d(x, t) entering the last equation.
+
+    Parameters
+    ----------
+    kind : {"none", "example3", "sinusoids"}
+        ``example3`` is the paper's F = 0.03 x1 + 0.01 sin(x2) + 0.02 sin(2t)
+        (Example 3, needs n >= 2); ``sinusoids`` is
+        sum_j A_j sin(w_j t + phi_j).
+    amplitudes, frequencies, phases : sequence of float
+        For ``sinusoids``; frequencies in rad/s.  ``phases=None`` draws them
+        uniformly in [0, 2 pi) from ``seed``.
+    seed : int
+        Seed for the random phases.
+    """
+
+    def __init__(self, kind: str = "none", amplitudes: Sequence[float] = (),
+                 frequencies: Sequence[float] = (), phases: Sequence[float] | None = None,
+                 seed: int = 0, n: int | None = None) -> None:
+        self.kind = require_choice("disturbance.type", kind, DISTURBANCE_TYPES)
+        if kind == "example3" and n is not None and n < 2:
+            raise ValueError("disturbance.type: 'example3' needs order n >= 2")
+        self.amplitudes = require_vector("disturbance.amplitudes", amplitudes)
+        self.frequencies = require_vector("disturbance.frequencies", frequencies,
+                                          length=self.amplitudes.size)
+        if phases is None:
+            phases = np.random.default_rng(seed).uniform(0.0, 2 * np.pi, self.amplitudes.size)
+        self.phases = require_vector("disturbance.phases", phases, length=self.amplitudes.size)
+        if kind == "sinusoids" and self.amplitudes.size == 0:
+            raise ValueError("disturbance.amplitudes: 'sinusoids' needs at least one term")
+
+    def __call__(self, t: float, x) -> float:
+        """d(x, t); ``x`` may be (n,) or (n, N)."""
+        if self.kind == "none":
+            return 0.0
+        if self.kind == "example3":
+            return 0.03 * x[0] + 0.01 * np.sin(x[1]) + 0.02 * np.sin(2.0 * t)
+        return float(np.sum(self.amplitudes * np.sin(self.frequencies * t + self.phases)))
+
+
+class MeasurementNoise:
+    """Additive output noise eta at sample k, time t.
+
+    Parameters
+    ----------
+    kind : {"none", "sine", "gaussian"}
+        ``sine``: amplitude sin(frequency t + phase) (Example 2: 0.001 sin 3t);
+        ``gaussian``: N(0, std^2), drawn from a generator seeded by
+        (seed, k), so a sample's noise does not depend on call order.
+    """
+
+    def __init__(self, kind: str = "none", amplitude: float = 0.0, frequency: float = 0.0,
+                 phase: float = 0.0, std: float = 0.0, seed: int = 0) -> None:
+        self.kind = require_choice("noise.type", kind, NOISE_TYPES)
+        self.amplitude = require_finite("noise.amplitude", amplitude)
+        self.frequency = require_finite("noise.frequency", frequency)
+        self.phase = require_finite("noise.phase", phase)
+        self.std = require_nonnegative("noise.std", std)
+        self.seed = require_int_range("noise.seed", seed, 0)
+
+    def at(self, k: int, t: float) -> float:
+        """Noise of sample k taken at time t."""
+        if self.kind == "none":
+            return 0.0
+        if self.kind == "sine":
+            return self.amplitude * float(np.sin(self.frequency * t + self.phase))
+        return float(self.std * np.random.default_rng((self.seed, k)).standard_normal())
+
+    def continuous(self, t: float) -> float:
+        """Noise as a function of time (continuous reference; gaussian is not defined)."""
+        if self.kind == "gaussian":
+            raise ValueError("noise.type: 'gaussian' has no continuous-time version")
+        return self.at(0, t)
+
+
+class CanonicalPlant:
+    """The plant of eq. (1).
+
+    Parameters
+    ----------
+    a : sequence of float
+        System vector (x_n' = a.x + u + d), length n.
+    c : sequence of float
+        Output vector, length n.
+    disturbance : Disturbance, optional
+    noise : MeasurementNoise, optional
+    substeps : int
+        RK4 sub-steps per sample period.
+    """
+
+    def __init__(self, a: Sequence[float], c: Sequence[float] | None = None,
+                 disturbance: Disturbance | None = None, noise: MeasurementNoise | None = None,
+                 substeps: int = 4) -> None:
+        self.a = require_vector("system.a", a, min_length=1)
+        self.n = self.a.size
+        if c is None or len(c) == 0:
+            c = np.eye(self.n)[0]
+        self.c = require_vector("system.c", c, length=self.n)
+        if not np.any(self.c != 0):
+            raise ValueError("system.c: the output vector must not be all zeros")
+        self.disturbance = disturbance or Disturbance()
+        self.noise = noise or MeasurementNoise()
+        self.substeps = require_int_range("plant.substeps", substeps, 1, 10000)
+
+    def rhs(self, t: float, x: np.ndarray, u) -> np.ndarray:
+        """dx/dt of eq. (1); ``x`` (n,) or (n, N), ``u`` scalar or (N,)."""
+        dx = np.empty_like(x)
+        dx[:-1] = x[1:]
+        dx[-1] = self.a @ x + u + self.disturbance(t, x)
+        return dx
+
+    def step(self, x: np.ndarray, u, t0: float, dt: float) -> np.ndarray:
+        """Integrate over [t0, t0 + dt] with u held: ``substeps`` RK4 steps."""
+        x = np.array(x, dtype=float)
+        hstep = dt / self.substeps
+        t = t0
+        for i in range(self.substeps):
+            k1 = self.rhs(t, x, u)
+            k2 = self.rhs(t + 0.5 * hstep, x + (0.5 * hstep) * k1, u)
+            k3 = self.rhs(t + 0.5 * hstep, x + (0.5 * hstep) * k2, u)
+            k4 = self.rhs(t + hstep, x + hstep * k3, u)
+            x = x + (hstep / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            t = t0 + (i + 1) * hstep
+        return x
+
+    def output(self, x: np.ndarray, k: int, t: float) -> float:
+        """Measured output y = c.x + eta of sample k at time t."""
+        return float(self.c @ x) + self.noise.at(k, t)

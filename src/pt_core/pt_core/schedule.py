@@ -1,0 +1,94 @@
+"""The phase switch at tp (Remark 3) and the guard of the sampled-data loop.
+
+Remark 3 runs the prescribed-time law (r = 1) on [0, tp) and the asymptotic
+law (r = 0) from tp on.  In a sampled loop the gain mu = 1/(tp - t) of the
+last samples before tp is huge (the linearised sampled loop of Example 1 is
+locally unstable in its last ~8 samples at 1 kHz, see
+``shared/numerics_near_tp.md``), so the switch takes two guard settings:
+
+``switch_before`` (s, >= 0)
+    switch to the post-tp law at ``tp - switch_before`` instead of tp;
+``freeze_before`` (s, >= 0)
+    before the switch, evaluate the prescribed-time law at
+    ``min(t, tp - freeze_before)``: mu (and all its derivatives in the
+    Taylor recursion) is capped at ``1 / freeze_before``.
+
+With both zero the law is the paper's, except that mu is still capped at
+:data:`MU_HARD_CAP` so that no value is ever Inf or NaN, for any t.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .validation import require_nonnegative, require_positive
+
+__all__ = ["PHASE_PRESCRIBED", "PHASE_POST", "PHASE_ASYMPTOTIC", "PHASE_NAMES",
+           "MU_HARD_CAP", "PhaseSchedule"]
+
+PHASE_PRESCRIBED = 0  #: prescribed-time law, t < switch time
+PHASE_POST = 1        #: post-tp law (Remark 3 / Remark 6), t >= switch time
+PHASE_ASYMPTOTIC = 2  #: r = 0 law used for all t (Theorem 1, 1))
+PHASE_NAMES = {PHASE_PRESCRIBED: "prescribed_time", PHASE_POST: "post_tp",
+               PHASE_ASYMPTOTIC: "asymptotic"}
+
+#: Largest mu ever used when no freeze is configured (tp - t >= 1e-9 s).
+MU_HARD_CAP = 1e9
+
+
+@dataclass(frozen=True)
+class PhaseSchedule:
+    """When to switch laws and which mu to use before the switch.
+
+    Parameters
+    ----------
+    tp : float
+        Prescribed time (s since the episode start), > 0.
+    switch_before : float
+        Switch to the post-tp law this many seconds before tp.
+    freeze_before : float
+        Freeze mu at its value this many seconds before tp.
+    prefix : str
+        Parameter namespace for error messages.
+    """
+
+    tp: float
+    switch_before: float = 0.0
+    freeze_before: float = 0.0
+    prefix: str = "guard"
+
+    def __post_init__(self) -> None:
+        tp = require_positive("tp", self.tp)
+        sb = require_nonnegative(f"{self.prefix}.switch_before", self.switch_before)
+        fb = require_nonnegative(f"{self.prefix}.freeze_before", self.freeze_before)
+        if sb >= tp:
+            raise ValueError(f"{self.prefix}.switch_before: must be < tp = {tp}, got {sb}")
+        if fb >= tp:
+            raise ValueError(f"{self.prefix}.freeze_before: must be < tp = {tp}, got {fb}")
+        object.__setattr__(self, "tp", tp)
+        object.__setattr__(self, "switch_before", sb)
+        object.__setattr__(self, "freeze_before", fb)
+
+    @property
+    def switch_time(self) -> float:
+        """Time from which the post-tp law runs."""
+        return self.tp - self.switch_before
+
+    @property
+    def mu_cap(self) -> float:
+        """Largest mu used before the switch."""
+        if self.freeze_before > 0.0:
+            return 1.0 / self.freeze_before
+        return MU_HARD_CAP
+
+    def phase(self, t: float) -> int:
+        """:data:`PHASE_PRESCRIBED` before the switch time, else :data:`PHASE_POST`."""
+        return PHASE_PRESCRIBED if t < self.switch_time else PHASE_POST
+
+    def mu(self, t: float) -> float:
+        """mu = 1/(tp - t) at the guarded evaluation time, in (0, mu_cap]."""
+        rest = self.tp - t
+        cap = self.mu_cap
+        if rest * cap <= 1.0:
+            return cap
+        return 1.0 / rest

@@ -1,0 +1,147 @@
+"""Prescribed-time sliding-mode control: Theorem 3, eqs. (34)-(36), and Remark 6.
+
+For :math:`\\dot x_i = x_{i+1}`, :math:`\\dot x_n = u + F(x, t)` with
+:math:`|F| \\le \\bar d(x)` (errata 9: the bound is on |F|):
+
+* before the switch (t < tp):
+  :math:`s = x_n + \\phi_{n-1}(x_1..x_{n-1}, t)` (eq. 34, :math:`\\phi_{n-1}` of
+  eq. 8 for the reduced order-(n-1) chain) and
+  :math:`u = -\\bar d\\,\\mathrm{sign}(s) - \\dot\\phi_{n-1} - k\\mu h(s)` (eq. 36);
+* after (Remark 6): :math:`s = x_n + \\sum_{i<n} l_i x_i`,
+  :math:`u = -\\bar d\\,\\mathrm{sign}(s) - \\sum_{i<n} l_i x_{i+1}`, with
+  :math:`l_1 + l_2 s + \\dots + l_{n-1}s^{n-2} + s^{n-1}` Hurwitz.
+
+The bound is :math:`\\bar d(x) = c_0 + \\sum_i c_i |x_i|` (``dbar`` =
+``[c_0, c_1..c_n]``).  ``boundary_layer`` > 0 replaces sign(s) by
+sat(s / boundary_layer), the usual chattering remedy (0 = the paper's sign).
+
+Note: :math:`s = z_n` of the order-n recursion, and the recursion computes
+:math:`\\dot\\phi_{n-1}` exactly, so the law reuses :func:`pt_core.jet.chain_function`.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .control import ControlOutput, check_u_max, saturate
+from .hfunc import check_h_params, h_and_dh, h_scalar
+from .jet import chain_function
+from .schedule import PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
+from .validation import require_hurwitz, require_int_range, require_nonnegative, require_positive, require_vector
+
+__all__ = ["PTSlidingMode", "default_l_gains"]
+
+
+def default_l_gains(n: int) -> list[float]:
+    """l with l_1 + ... + s^(n-1) = (s + 1)^(n-1): binomial coefficients."""
+    from math import comb
+    return [float(comb(n - 1, i - 1)) for i in range(1, n)]
+
+
+class PTSlidingMode:
+    """Theorem 3 law with the Remark 6 post-tp law.
+
+    Parameters
+    ----------
+    n : int
+        Order, >= 1.
+    tp : float
+        Prescribed time.
+    k : float
+        Gain (k > n unless ``allow_low_gain``), used in phi_{n-1} and k mu h(s).
+    h_a, h_b : float
+        Shape of h.
+    dbar : sequence of float
+        ``[c_0, c_1..c_n]`` >= 0 of the known bound on |F|.
+    l : sequence of float
+        Post-tp surface gains l_1..l_{n-1} (Hurwitz-checked).
+    switch_before, freeze_before : float
+        Guard, see :class:`pt_core.schedule.PhaseSchedule`.
+    boundary_layer : float
+        0: sign(s); > 0: sat(s / boundary_layer).
+    u_max : float
+        Actuator limit; <= 0 means none.
+    """
+
+    def __init__(self, n: int, tp: float, k: float, h_a: float, h_b: float,
+                 dbar: Sequence[float], l: Sequence[float] | None = None,
+                 switch_before: float = 0.0, freeze_before: float = 0.0,
+                 boundary_layer: float = 0.0, u_max: float = 0.0,
+                 allow_low_gain: bool = False) -> None:
+        self.n = require_int_range("order", n, 1, 50)
+        self.k = require_positive("smc.k", k)
+        if self.k <= self.n and not allow_low_gain:
+            raise ValueError(f"smc.k: must be > order n = {self.n} (Theorem 3), got {self.k}"
+                             " (set smc.allow_low_gain to override)")
+        self.h_a, self.h_b = check_h_params(h_a, h_b, "smc")
+        c = require_vector("smc.dbar", dbar, length=self.n + 1)
+        if np.any(c < 0):
+            raise ValueError(f"smc.dbar: coefficients of dbar = c0 + sum c_i |x_i| must be >= 0,"
+                             f" got {c.tolist()}")
+        self.dbar = tuple(c.tolist())
+        if l is None or len(l) == 0:
+            l = default_l_gains(self.n)
+        lv = require_vector("smc.l", l, length=self.n - 1)
+        if self.n > 1:
+            require_hurwitz("smc.l", lv[::-1], "l_1 + l_2 s + ... + l_(n-1) s^(n-2) + s^(n-1)")
+        self.l = tuple(lv.tolist())
+        self.boundary_layer = require_nonnegative("smc.boundary_layer", boundary_layer)
+        self.u_max = check_u_max(u_max)
+        self.schedule = PhaseSchedule(tp, switch_before, freeze_before)
+        self._chain = chain_function(self.n, 1)
+
+    def bound(self, x: Sequence[float]) -> float:
+        """dbar(x) = c_0 + sum_i c_i |x_i|."""
+        s = self.dbar[0]
+        for ci, xi in zip(self.dbar[1:], x):
+            s += ci * abs(xi)
+        return s
+
+    def _sign(self, s: float) -> float:
+        if self.boundary_layer > 0.0:
+            return max(-1.0, min(1.0, s / self.boundary_layer))
+        return 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+
+    def surface(self, t: float, x: Sequence[float]) -> float:
+        """Sliding variable s(t) of eq. (34) before the switch, Remark 6 after."""
+        if self.schedule.phase(t) == PHASE_PRESCRIBED:
+            z, _, _ = self._chain.scalar(self.schedule.mu(t), x, self.k, self.h_a, self.h_b)
+            return z[-1]
+        return x[-1] + sum(li * xi for li, xi in zip(self.l, x))
+
+    def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
+        """u of eq. (36) before the switch, Remark 6 after."""
+        if self.schedule.phase(t) == PHASE_PRESCRIBED:
+            mu = self.schedule.mu(t)
+            z, _, dphi = self._chain.scalar(mu, x, self.k, self.h_a, self.h_b)
+            s = z[-1]
+            u_raw = -self.bound(x) * self._sign(s) - dphi - self.k * mu * h_scalar(s, self.h_a, self.h_b)[0]
+            phase = PHASE_PRESCRIBED
+        else:
+            mu = 0.0
+            s = x[-1] + sum(li * xi for li, xi in zip(self.l, x))
+            u_raw = -self.bound(x) * self._sign(s) - sum(li * xi for li, xi in zip(self.l, x[1:]))
+            phase = PHASE_POST
+        return ControlOutput(saturate(u_raw, self.u_max), phase, mu, u_raw)
+
+    def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Vectorised u for states ``x`` of shape (n, N)."""
+        x = np.asarray(x, dtype=float)
+        c = np.asarray(self.dbar)
+        dbar = c[0] + c[1:] @ np.abs(x)
+        l = np.asarray(self.l)
+        if self.schedule.phase(t) == PHASE_PRESCRIBED:
+            mu = self.schedule.mu(t)
+            z, _, dphi = self._chain.vector(mu, x, self.k, self.h_a, self.h_b)
+            s = np.asarray(z[-1])
+            rest = -np.asarray(dphi) - self.k * mu * h_and_dh(s, self.h_a, self.h_b)[0]
+        else:
+            s = x[-1] + l @ x[:-1]
+            rest = -(l @ x[1:])
+        sg = np.clip(s / self.boundary_layer, -1, 1) if self.boundary_layer > 0 else np.sign(s)
+        u = -dbar * sg + rest
+        if self.u_max > 0.0:
+            u = np.clip(u, -self.u_max, self.u_max)
+        return u

@@ -1,0 +1,23 @@
+"""ament_python package pt_core: Prescribed-time control (Ye and Song): control laws, observer, plants and simulation; ROS-free numpy core."""
+
+from setuptools import find_packages, setup
+
+package_name = "pt_core"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="pt_control maintainers",
+    maintainer_email="maintainers@pt-control.invalid",
+    description="Prescribed-time control (Ye and Song): control laws, observer, plants and simulation; ROS-free numpy core.",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={"console_scripts": ["pt-sim = pt_core.cli:main"]},
+)

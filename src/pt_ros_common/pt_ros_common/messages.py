@@ -1,0 +1,68 @@
+"""The wire convention of every pt_control data topic.
+
+Each data topic is a ``std_msgs/msg/Float64MultiArray`` with
+
+* ``data[0]`` = the sample time ``t`` in seconds since the episode start, on
+  the ROS clock of the publisher (sim time when ``use_sim_time`` is set);
+* ``data[1:]`` = the values of that sample;
+* ``layout.dim`` = one ``MultiArrayDimension`` whose ``label`` names the
+  fields comma-separated (``"t,x1,x2,x3"``), ``size`` = ``stride`` =
+  ``len(data)``; ``layout.data_offset`` = 0.
+
+A consumer can therefore tell exactly when a sample was taken and which
+field is which without knowing the publisher's parameters.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
+
+__all__ = ["field_labels", "make_array", "parse_array", "MalformedMessage"]
+
+
+class MalformedMessage(ValueError):
+    """A received array breaks the wire convention; ``cause`` names the rule."""
+
+    def __init__(self, cause: str, detail: str) -> None:
+        super().__init__(f"{cause}: {detail}")
+        self.cause = cause
+
+
+def field_labels(prefix: str, n: int) -> list[str]:
+    """Return ``["t", prefix1, ..., prefixn]`` (``n = 0`` gives ``["t", prefix]``)."""
+    if n == 0:
+        return ["t", prefix]
+    return ["t"] + [f"{prefix}{i}" for i in range(1, n + 1)]
+
+
+def make_array(t: float, values: Sequence[float], labels: Sequence[str]) -> Float64MultiArray:
+    """Build a message of the convention from a sample time and its values."""
+    data = [float(t)] + [float(v) for v in values]
+    if len(labels) != len(data):
+        raise ValueError(f"labels {list(labels)} do not match {len(data)} data fields")
+    dim = MultiArrayDimension(label=",".join(labels), size=len(data), stride=len(data))
+    return Float64MultiArray(layout=MultiArrayLayout(dim=[dim], data_offset=0), data=data)
+
+
+def parse_array(msg: Float64MultiArray, labels: Sequence[str]) -> tuple[float, list[float]]:
+    """Check a received message against the convention and return ``(t, values)``.
+
+    Raises
+    ------
+    MalformedMessage
+        With ``cause`` one of ``"labels"``, ``"length"``, ``"non_finite"``.
+    """
+    dims = msg.layout.dim
+    expected = ",".join(labels)
+    if len(dims) != 1 or dims[0].label != expected:
+        got = [d.label for d in dims]
+        raise MalformedMessage("labels", f"expected layout label {expected!r}, got {got}")
+    data = list(msg.data)
+    if len(data) != len(labels):
+        raise MalformedMessage("length", f"expected {len(labels)} values, got {len(data)}")
+    if not all(math.isfinite(v) for v in data):
+        raise MalformedMessage("non_finite", f"NaN or Inf in {data}")
+    return data[0], data[1:]
