@@ -16,7 +16,7 @@ $(STAMP): requirements.txt requirements-python.txt tools/bootstrap.sh
 	tools/bootstrap.sh $(VENV)
 
 ros2_ws/install/.built: $(STAMP) $(SOURCES)
-	cd ros2_ws && ../$(RUN) colcon build --event-handlers console_cohesion- summary+ > /dev/null
+	cd ros2_ws && ../$(RUN) colcon build --event-handlers console_direct- > colcon_build.log || { cat colcon_build.log; exit 1; }
 	touch $@
 
 build: ros2_ws/install/.built

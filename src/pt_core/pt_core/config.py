@@ -117,7 +117,7 @@ class ClosedLoopConfig:
 
     def check(self) -> None:
         """Rules that involve two nodes (common parameters agree; T <= tp)."""
-        for name in ("order", "system.a", "system.c", "rate_hz"):
+        for name in ("order", "system.a", "system.c", "rate_hz", "lockstep"):
             vals = {node: getattr(self, node)[name] for node in ("plant", "observer", "controller")}
             if len({repr(v) for v in vals.values()}) != 1:
                 raise ValueError(f"{name}: must be the same for plant, observer and controller,"

@@ -9,7 +9,7 @@ place.
 
 Parameter files use the standard ``ros__parameters`` form; a ``/**`` section
 holds the parameters common to all nodes (``order``, ``system.a``,
-``system.c``, ``rate_hz``)::
+``system.c``, ``rate_hz``, ``lockstep``)::
 
     /**:
       ros__parameters:
@@ -95,6 +95,11 @@ COMMON = [
               "Output vector c of eq. (1): y = c.x (length n).", read_only=True),
     ParamSpec("rate_hz", "double", 1000.0, "Sample rate of the loop (Hz).", read_only=True,
               lo=1.0, hi=100000.0),
+    ParamSpec("lockstep", "bool", True,
+              "True: the plant advances one sample only when the control computed for the "
+              "current sample has arrived, and the observer and controller answer each input "
+              "sample (deterministic closed loop); False: real time, every node works on its "
+              "own rate_hz timer.", read_only=True),
 ]
 
 PLANT = COMMON + [
@@ -103,9 +108,9 @@ PLANT = COMMON + [
     ParamSpec("duration", "double", 10.0,
               "Episode length (s); the plant stops advancing after it (0 = run forever).",
               lo=0.0, hi=1e9),
-    ParamSpec("lockstep", "bool", True,
-              "True: advance one sample only when the control for the current sample has "
-              "arrived (deterministic); False: real time on the node's timer.", read_only=True),
+    ParamSpec("autostart", "bool", True,
+              "Start the first episode as soon as a controller is connected; False: wait for "
+              "a call of ~/reset (lets recorders and tests connect first).", read_only=True),
     ParamSpec("lockstep_timeout", "double", 0.5,
               "Lockstep: re-publish the current sample if no control came within this many "
               "wall-clock seconds.", lo=0.001, hi=3600.0),
@@ -211,6 +216,9 @@ NODE_SPECS: dict[str, list[ParamSpec]] = {"plant": PLANT, "observer": OBSERVER,
                                           "controller": CONTROLLER}
 NODES = tuple(NODE_SPECS)
 
+#: Parameters rclpy declares by itself; allowed in files, ignored by pt_core.
+ROS_OWN = frozenset({"use_sim_time", "start_type_description_service"})
+
 
 def flatten(d: Mapping, prefix: str = "") -> dict[str, Any]:
     """Flatten nested maps to dotted names, as rcl's YAML parser does."""
@@ -244,6 +252,9 @@ def parse_params(doc: Mapping) -> dict[str, dict[str, Any]]:
         if not isinstance(params, Mapping):
             raise ValueError(f"parameter file: {key}.ros__parameters must be a map")
         sections.setdefault(_node_key(str(key)), {}).update(flatten(params))
+    for params in sections.values():  # parameters rclpy itself declares
+        for name in [k for k in params if k in ROS_OWN or k.startswith("qos_overrides.")]:
+            del params[name]
     common = sections.pop("/**", {})
     return {node: {**common, **sections.get(node, {})} for node in NODES}
 

@@ -1,0 +1,122 @@
+"""``controller_node``: the control law of pt_core on a ROS 2 topic.
+
+Subscribes ``state`` (or ``state_estimate`` when ``feedback: state_estimate``,
+Theorem 2), publishes ``control`` ("t,u": the sample time of the input it was
+computed from, and u), ``~/status`` ("t,phase,mu,u,u_raw,saturated") and
+``/diagnostics``; ``~/reset`` (std_srvs/Trigger) starts a new episode.
+
+Lockstep (``lockstep: true``): one control per input sample, published from
+the subscription callback, so the closed loop is deterministic.  Real time:
+a ``rate_hz`` timer evaluates the law on the latest input.  The law is
+evaluated at the input's sample time, so tp counts from the episode start
+(t = 0 of the plant).  Parameter changes (``ros2 param set /controller
+ntv.k 8.0``) are validated by pt_core and take effect at the next sample.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from pt_core.config import build_controller
+from pt_core.schedule import PHASE_NAMES
+from pt_ros_common.health import Health
+from pt_ros_common.messages import field_labels, make_array
+from pt_ros_common.node_main import run_node
+from pt_ros_common.parameters import NodeParameters
+from pt_ros_common.qos import DATA_QOS, STATUS_QOS
+
+STATUS_LABELS = ["t", "phase", "mu", "u", "u_raw", "saturated"]
+
+
+class ControllerNode(Node):
+    """Evaluates the configured pt_core law on each input sample."""
+
+    def __init__(self) -> None:
+        super().__init__("controller")
+        self.params = NodeParameters(self, "controller", build_controller, self._on_params)
+        v = self.params.values
+        self.law = self.params.built
+        self.lockstep = v["lockstep"]
+        self.topic = v["feedback"]
+        self.in_labels = field_labels("x" if self.topic == "state" else "xhat", v["order"])
+        self.health = Health(self, self._diag_values)
+        self.last_t: Optional[float] = None
+        self.last_input: Optional[tuple[float, list[float]]] = None
+        self.last_out = None
+        self.pub = self.create_publisher(Float64MultiArray, "control", DATA_QOS)
+        self.status_pub = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
+        self.create_subscription(Float64MultiArray, self.topic, self._on_input, DATA_QOS)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self.health.publish, clock=wall)
+        if not self.lockstep:
+            self.create_timer(1.0 / v["rate_hz"], self._tick)
+        self.get_logger().info(
+            f"law={v['law']} feedback={self.topic} n={v['order']} tp={v['tp']} "
+            f"lockstep={self.lockstep}")
+
+    def _on_params(self, values: dict, built) -> None:
+        self.law = built  # used from the next sample on
+
+    def _on_reset(self, request, response):
+        self.last_t = None
+        self.last_input = None
+        self.last_out = None
+        self.health.event("reset", "new episode (service)")
+        response.success = True
+        response.message = "controller reset: waiting for the first sample of a new episode"
+        return response
+
+    def _on_input(self, msg: Float64MultiArray) -> None:
+        res = self.health.accept(msg, self.in_labels, self.topic, self.last_t)
+        if res is None:
+            return
+        t, x = res
+        if t == 0.0 and self.last_t not in (None, 0.0):
+            self.health.event("new_episode", "input time restarted at 0")
+        self.last_input = (t, x)
+        if self.lockstep:
+            self._evaluate(t, x)
+
+    def _tick(self) -> None:
+        if self.last_input is not None:
+            self._evaluate(*self.last_input)
+
+    def _evaluate(self, t: float, x: list[float]) -> None:
+        try:
+            out = self.law.compute(t, x)
+        except Exception as exc:  # a law must never take the node down
+            self.health.drop(f"{self.topic}:law_error", repr(exc))
+            return
+        u = out.u
+        if not math.isfinite(u):
+            self.health.event("non_finite_u", f"law returned {u} at t = {t}; publishing 0")
+            u = 0.0
+        if out.saturated:
+            self.health.event("saturated", f"|u_raw| = {abs(out.u_raw):.6g} > u_max")
+        self.last_t = t
+        self.last_out = out
+        self.pub.publish(make_array(t, [u], ["t", "u"]))
+        self.status_pub.publish(make_array(
+            t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated)], STATUS_LABELS))
+
+    def _diag_values(self):
+        out = self.last_out
+        return [("t", self.last_t), ("phase", PHASE_NAMES.get(out.phase) if out else None),
+                ("mu", out.mu if out else None), ("u", out.u if out else None),
+                ("law", self.params.values["law"])]
+
+
+def main(argv=None) -> int:
+    """Run the controller node (``ros2 run pt_controller controller_node``)."""
+    return run_node(ControllerNode, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,159 @@
+"""``observer_node``: the prescribed-time observer (Lemma 2) on ROS 2 topics.
+
+Subscribes ``output`` ("t,y") and ``control`` ("t,u"), publishes
+``state_estimate`` ("t,xhat1..xhatn", the estimate at the output's sample
+time), ``~/status`` ("t,phase,g1") and ``/diagnostics``; ``~/reset``
+(std_srvs/Trigger) restores ``xhat0``.  T counts from the episode start
+(output time 0; an output stamped 0 after later ones starts a new episode).
+
+Each new output y_k makes the observer integrate its model over
+[t_{k-1}, t_k] with the control u_{k-1} applied over that interval and the
+output between y_{k-1} and y_k (:meth:`PrescribedTimeObserver.step`, the
+call of pt_core's sampled-data simulation).  Lockstep: it waits until the
+control stamped t_{k-1} has arrived, so every run is identical.  Real time:
+a ``rate_hz`` timer integrates with the latest control received.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from pt_core.config import build_observer
+from pt_ros_common.health import Health
+from pt_ros_common.messages import field_labels, make_array
+from pt_ros_common.node_main import run_node
+from pt_ros_common.parameters import NodeParameters
+from pt_ros_common.qos import DATA_QOS, STATUS_QOS
+
+STATUS_LABELS = ["t", "phase", "g1"]
+MAX_BUFFERED_CONTROLS = 1000
+
+
+class ObserverNode(Node):
+    """Integrates the observer between output samples and publishes the estimate."""
+
+    def __init__(self) -> None:
+        super().__init__("observer")
+        self.params = NodeParameters(self, "observer", build_observer, self._on_params)
+        v = self.params.values
+        self.obs = self.params.built
+        self.lockstep = v["lockstep"]
+        self.labels = field_labels("xhat", v["order"])
+        self.health = Health(self, self._diag_values)
+        self.pub = self.create_publisher(Float64MultiArray, "state_estimate", DATA_QOS)
+        self.status_pub = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
+        self.create_subscription(Float64MultiArray, "output", self._on_output, DATA_QOS)
+        self.create_subscription(Float64MultiArray, "control", self._on_control, DATA_QOS)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self.health.publish, clock=wall)
+        if not self.lockstep:
+            self.create_timer(1.0 / v["rate_hz"], self._tick)
+        self._new_episode()
+        self.get_logger().info(f"n={v['order']} T={v['T']} m0={v['m0']} r={v['r']} "
+                               f"lockstep={self.lockstep}")
+
+    def _new_episode(self) -> None:
+        self.obs.reset()
+        self.t_prev: Optional[float] = None
+        self.y_prev = 0.0
+        self.pending: Optional[tuple[float, float]] = None   # newest output not yet used
+        self.controls: dict[float, float] = {}               # lockstep: u by sample time
+        self.u_latest: Optional[float] = None                 # real time
+
+    def _on_params(self, values: dict, built) -> None:
+        # gains change at the next sample; the estimate itself carries over
+        xhat = self.obs.xhat.copy()
+        self.obs = built
+        self.obs.reset(xhat)  # keep the running estimate across a tuning change
+        self.health.event("parameters", "observer rebuilt, estimate kept")
+
+    def _on_reset(self, request, response):
+        self._new_episode()
+        self.health.event("reset", "estimate reset to xhat0 (service)")
+        response.success = True
+        response.message = "observer reset to xhat0"
+        return response
+
+    def _on_output(self, msg: Float64MultiArray) -> None:
+        res = self.health.accept(msg, ["t", "y"], "output", self.t_prev)
+        if res is None:
+            return
+        t, (y,) = res
+        if t == 0.0 and self.t_prev not in (None, 0.0):
+            self.health.event("new_episode", "output time restarted at 0")
+            self._new_episode()
+        if self.t_prev is None:          # first sample of an episode: xhat0
+            self.t_prev, self.y_prev = t, y
+            self._publish(t)
+            return
+        if t == self.t_prev:             # retransmitted sample: same answer
+            self._publish(t)
+            return
+        self.pending = (t, y)
+        if self.lockstep:
+            self._process()
+
+    def _on_control(self, msg: Float64MultiArray) -> None:
+        res = self.health.accept(msg, ["t", "u"], "control")
+        if res is None:
+            return
+        t, (u,) = res
+        if self.lockstep:
+            if len(self.controls) >= MAX_BUFFERED_CONTROLS:
+                self.controls.pop(next(iter(self.controls)))
+            self.controls[t] = u
+            self._process()
+        else:
+            self.u_latest = u
+
+    def _process(self) -> None:
+        """Lockstep: integrate to the pending output once u(t_prev) is known."""
+        if self.pending is None or self.t_prev not in self.controls:
+            return
+        u = self.controls[self.t_prev]
+        self._step(u)
+        for old in [tc for tc in self.controls if tc < self.t_prev]:
+            del self.controls[old]
+
+    def _tick(self) -> None:
+        if self.pending is not None and self.u_latest is not None:
+            self._step(self.u_latest)
+
+    def _step(self, u: float) -> None:
+        t, y = self.pending
+        try:
+            self.obs.step(self.t_prev, t - self.t_prev, u, self.y_prev, y)
+        except Exception as exc:  # never let an input take the node down
+            self.health.drop("output:step_error", repr(exc))
+            self.pending = None
+            return
+        self.t_prev, self.y_prev = t, y
+        self.pending = None
+        self._publish(t)
+
+    def _publish(self, t: float) -> None:
+        xhat = self.obs.xhat.tolist()
+        self.pub.publish(make_array(t, xhat, self.labels))
+        phase = 0.0 if self.obs.phase(t) == "prescribed_time" else 1.0
+        self.status_pub.publish(make_array(t, [phase, float(self.obs.gains(t)[0])],
+                                           STATUS_LABELS))
+
+    def _diag_values(self):
+        t = self.t_prev
+        return [("t", t), ("phase", self.obs.phase(t) if t is not None else None),
+                ("xhat", self.obs.xhat.tolist())]
+
+
+def main(argv=None) -> int:
+    """Run the observer node (``ros2 run pt_observer observer_node``)."""
+    return run_node(ObserverNode, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

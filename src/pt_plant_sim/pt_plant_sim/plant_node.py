@@ -1,0 +1,179 @@
+"""``plant_node``: a canonical-form plant (eq. 1) simulated between samples.
+
+Publishes ``state`` ("t,x1..xn"), ``output`` ("t,y"), ``/clock`` (the sample
+time, for ``use_sim_time``), ``~/status`` ("t,k,done,u") and
+``/diagnostics``; subscribes ``control`` ("t,u"); ``~/reset``
+(std_srvs/Trigger) restarts the episode at t = 0 from ``x0``.
+
+Sample k is taken at t_k = k / rate_hz; between samples the plant is
+integrated with the held control by :meth:`pt_core.plant.CanonicalPlant.step`,
+the very call of pt_core's sampled-data simulation.
+
+Lockstep (``lockstep: true``): sample k is published, and the plant advances
+only when the control stamped t_k arrives; if none comes within
+``lockstep_timeout`` (wall clock) the sample is published again.  The loop is
+then deterministic under any CPU load.  Real time: a wall-clock ``rate_hz``
+timer advances the plant with the latest control received.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Optional
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from pt_core.config import build_plant
+from pt_core.simulate import sample_time
+from pt_ros_common.health import Health
+from pt_ros_common.messages import field_labels, make_array
+from pt_ros_common.node_main import run_node
+from pt_ros_common.parameters import NodeParameters
+from pt_ros_common.qos import DATA_QOS, STATUS_QOS
+
+STATUS_LABELS = ["t", "k", "done", "u"]
+
+
+class PlantNode(Node):
+    """Simulates the plant and publishes its samples."""
+
+    def __init__(self) -> None:
+        super().__init__("plant")
+        self.params = NodeParameters(self, "plant", build_plant, self._on_params)
+        v = self.params.values
+        self.plant, self.x0 = self.params.built
+        self.rate = v["rate_hz"]
+        self.dt = 1.0 / self.rate
+        self.lockstep = v["lockstep"]
+        self.n = v["order"]
+        self.state_labels = field_labels("x", self.n)
+        self.health = Health(self, self._diag_values)
+        self.pub_state = self.create_publisher(Float64MultiArray, "state", DATA_QOS)
+        self.pub_output = self.create_publisher(Float64MultiArray, "output", DATA_QOS)
+        self.pub_status = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
+        self.pub_clock = (self.create_publisher(ClockMsg, "/clock", DATA_QOS)
+                          if v["publish_clock"] else None)
+        self.create_subscription(Float64MultiArray, "control", self._on_control, DATA_QOS)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self.health.publish, clock=wall)
+        self.armed = v["autostart"]
+        self._start_episode()
+        if self.lockstep:
+            self.create_timer(min(0.02, v["lockstep_timeout"]), self._watchdog, clock=wall)
+        else:
+            self.create_timer(self.dt, self._tick, clock=wall)
+        self.get_logger().info(f"n={self.n} rate={self.rate} Hz lockstep={self.lockstep} "
+                               f"x0={self.x0.tolist()} duration={v['duration']}")
+
+    # -- episode ---------------------------------------------------------------------
+    def _start_episode(self) -> None:
+        self.k = 0
+        self.x = np.array(self.x0, dtype=float)
+        self.u = 0.0
+        self.started = False
+        self.done = False
+        self.last_publish = -1e9
+        duration = self.params.values["duration"]
+        self.last_k: Optional[int] = int(round(duration * self.rate)) if duration > 0 else None
+
+    def _on_params(self, values: dict, built) -> None:
+        # x0, disturbance and noise apply from the next episode; substeps at once
+        self.plant, self.x0 = built
+
+    def _on_reset(self, request, response):
+        self.armed = True
+        self._start_episode()
+        self.health.event("reset", "episode restarted at t = 0 (service)")
+        if self.lockstep:
+            self._watchdog()
+        response.success = True
+        response.message = f"plant reset to x0 = {self.x0.tolist()}"
+        return response
+
+    # -- samples ---------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        return sample_time(self.k, self.rate)
+
+    def _publish_sample(self) -> None:
+        t = self.t
+        if self.pub_clock is not None:
+            self.pub_clock.publish(ClockMsg(clock=Time(nanoseconds=round(t * 1e9)).to_msg()))
+        y = self.plant.output(self.x, self.k, t)
+        self.pub_state.publish(make_array(t, self.x.tolist(), self.state_labels))
+        self.pub_output.publish(make_array(t, [y], ["t", "y"]))
+        self.pub_status.publish(make_array(t, [float(self.k), float(self.done), self.u],
+                                           STATUS_LABELS))
+        self.last_publish = time.monotonic()
+
+    def _advance(self, u: float) -> None:
+        self.u = u
+        self.x = self.plant.step(self.x, u, self.t, self.dt)
+        self.k += 1
+        if not np.all(np.isfinite(self.x)):
+            self.health.level = DiagnosticStatus.ERROR
+            self.health.message = f"state not finite at t = {self.t}: episode stopped"
+            self.done = True
+        if self.last_k is not None and self.k >= self.last_k:
+            self.done = True
+
+    def _ready(self) -> bool:
+        return (self.count_publishers("control") > 0 and
+                self.count_subscribers("state") + self.count_subscribers("output") > 0)
+
+    def _watchdog(self) -> None:
+        """Lockstep: start when a consumer is there, re-publish a sample nobody answered."""
+        if not self.started:
+            if not (self.armed and self._ready()):
+                return
+            self.started = True
+            self._publish_sample()
+            return
+        timeout = self.params.values["lockstep_timeout"]
+        if time.monotonic() - self.last_publish >= timeout:
+            if not self.done:
+                self.health.event("republish", f"no control for t = {self.t}; sample re-sent")
+            self._publish_sample()
+
+    def _tick(self) -> None:
+        """Real time: publish sample k, then integrate to k + 1 with the latest control."""
+        if not self.armed:
+            return
+        self.started = True
+        self._publish_sample()
+        if not self.done:
+            self._advance(self.u)
+
+    def _on_control(self, msg: Float64MultiArray) -> None:
+        res = self.health.accept(msg, ["t", "u"], "control")
+        if res is None:
+            return
+        t, (u,) = res
+        if not self.lockstep:
+            self.u = u
+            return
+        if self.done or not self.started or t != self.t:
+            return  # an answer to an earlier sample (retransmission), or after the end
+        self._advance(u)
+        self._publish_sample()
+
+    def _diag_values(self):
+        return [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
+                ("norm_x", float(np.linalg.norm(self.x)))]
+
+
+def main(argv=None) -> int:
+    """Run the plant node (``ros2 run pt_plant_sim plant_node``)."""
+    return run_node(PlantNode, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,22 @@
+"""Fixtures of the multi-process ROS 2 tests (real nodes from the colcon install tree)."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from ros_harness import RosTestEnv  # noqa: E402
+
+
+@pytest.fixture
+def ros(tmp_path):
+    """A private ROS 2 domain for one test: nodes, a probe node, cleanup by PID."""
+    env = RosTestEnv(tmp_path)
+    try:
+        yield env
+    finally:
+        env.close()

@@ -1,0 +1,151 @@
+"""Start pt_control nodes as separate processes and talk to them over DDS in tests.
+
+Each :class:`RosTestEnv` gets its own ``ROS_DOMAIN_ID`` (and
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), so tests never hear each other;
+it ends only the processes it started, by PID (their own process groups).
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Optional
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+
+REPO = Path(__file__).resolve().parents[1]
+INSTALL = REPO / "ros2_ws" / "install"
+CONFIG = REPO / "src" / "pt_bringup" / "config"
+
+_domains = itertools.count(random.Random(os.getpid()).randrange(0, 90))
+
+
+def executable(pkg: str, exe: str) -> Path:
+    """Path of a node executable in the colcon install tree (what ``ros2 run`` runs)."""
+    path = INSTALL / pkg / "lib" / pkg / exe
+    if not path.exists():
+        raise FileNotFoundError(f"{path} missing: build the workspace first (make build)")
+    return path
+
+
+class RosTestEnv:
+    """One test's ROS world: a domain id, started processes and a probe node."""
+
+    def __init__(self, tmp: Path) -> None:
+        self.tmp = Path(tmp)
+        self.domain = 1 + next(_domains) % 99
+        self.env = dict(os.environ)
+        self.env.update(ROS_DOMAIN_ID=str(self.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                        ROS_HOME=str(self.tmp / "ros_home"), PYTHONUNBUFFERED="1")
+        self.procs: list[subprocess.Popen] = []
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=self.domain)
+        self.node = Node("test_probe", context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    # -- processes ---------------------------------------------------------------------
+    def start(self, pkg: str, exe: str, params: Optional[str | Path] = None,
+              args: tuple[str, ...] = (), name: Optional[str] = None) -> subprocess.Popen:
+        """Start a node executable in its own process group; output goes to a log file."""
+        cmd = [str(executable(pkg, exe))]
+        ros_args = []
+        if params is not None:
+            ros_args += ["--params-file", str(params)]
+        ros_args += list(args)
+        if ros_args:
+            cmd += ["--ros-args"] + ros_args
+        log = open(self.tmp / f"{name or exe}.log", "w")
+        p = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                             start_new_session=True)
+        p.log_path = log.name  # type: ignore[attr-defined]
+        self.procs.append(p)
+        return p
+
+    def log(self, p: subprocess.Popen) -> str:
+        """What a started process printed so far."""
+        return Path(p.log_path).read_text()  # type: ignore[attr-defined]
+
+    def stop(self, p: subprocess.Popen, sig: int = signal.SIGINT, timeout: float = 10.0) -> int:
+        """Signal a started process (by PID, its group) and wait; SIGKILL on timeout."""
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, sig)
+            except ProcessLookupError:
+                pass
+            try:
+                p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(5)
+        return p.returncode
+
+    def close(self) -> None:
+        for p in self.procs:
+            self.stop(p)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+    # -- probing -----------------------------------------------------------------------
+    def spin_until(self, cond: Callable[[], bool], timeout: float, what: str) -> None:
+        """Spin the probe until ``cond()``; fail with ``what`` and the node logs on timeout."""
+        end = time.monotonic() + timeout
+        while not cond():
+            if time.monotonic() > end:
+                logs = "\n".join(f"--- {p.args[0]} (rc={p.poll()})\n{self.log(p)[-3000:]}"
+                                 for p in self.procs)
+                raise AssertionError(f"timeout after {timeout} s waiting for {what}\n{logs}")
+            for p in self.procs:
+                if p.poll() is not None and p.returncode not in (0, None):
+                    raise AssertionError(f"{p.args[0]} exited with {p.returncode}:\n"
+                                         f"{self.log(p)[-3000:]}")
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def call_trigger(self, service: str, timeout: float = 20.0) -> str:
+        """Call a std_srvs/Trigger service (e.g. ``/plant/reset``) and return its message."""
+        from std_srvs.srv import Trigger
+        cli = self.node.create_client(Trigger, service)
+        self.spin_until(cli.service_is_ready, timeout, f"service {service}")
+        fut = cli.call_async(Trigger.Request())
+        self.spin_until(fut.done, timeout, f"answer of {service}")
+        res = fut.result()
+        assert res.success, res.message
+        return res.message
+
+    def wait_matched(self, subs: list, timeout: float = 30.0) -> None:
+        """Wait until every probe subscription is matched with at least one publisher."""
+        self.spin_until(lambda: all(s.get_publisher_count() > 0 for s in subs), timeout,
+                        "probe subscriptions to match their publishers")
+
+    def collect(self, topic: str, msg_type=Float64MultiArray, depth: int = 1000) -> list:
+        """Subscribe and keep every message received on ``topic`` in a list.
+
+        The list has the subscription as attribute ``sub`` (for :meth:`wait_matched`).
+        """
+        from pt_ros_common.qos import DATA_QOS
+        from rclpy.qos import QoSProfile
+        box = _Box()
+        qos = QoSProfile(history=DATA_QOS.history, depth=depth,
+                         reliability=DATA_QOS.reliability, durability=DATA_QOS.durability)
+        box.sub = self.node.create_subscription(msg_type, topic, box.append, qos)
+        return box
+
+
+class _Box(list):
+    """A list of received messages that remembers its subscription."""
+
+    sub = None
+
+
+def python() -> str:
+    return sys.executable
