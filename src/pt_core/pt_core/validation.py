@@ -23,6 +23,7 @@ __all__ = [
     "require_choice",
     "require_hurwitz",
     "hurwitz_roots",
+    "routh_hurwitz",
 ]
 
 
@@ -136,10 +137,32 @@ def require_hurwitz(name: str, coeffs: Sequence[float], what: str) -> np.ndarray
         The coefficients as a float array.
     """
     c = require_vector(name, coeffs)
-    roots = hurwitz_roots(c)
-    if roots.size and not np.all(roots.real < 0.0):
-        worst = float(np.max(roots.real))
+    if c.size and not routh_hurwitz(c):
+        worst = float(np.max(hurwitz_roots(c).real))
         raise ValueError(
             f"{name}: {what} must be Hurwitz (all roots in the open left half-plane); "
-            f"coefficients {c.tolist()} give a root with real part {worst:.6g}")
+            f"coefficients {c.tolist()} fail the Routh test (largest root real part "
+            f"{worst:.6g})")
     return c
+
+
+def routh_hurwitz(coeffs: Sequence[float]) -> bool:
+    """Routh-Hurwitz test of ``s^m + c_1 s^(m-1) + ... + c_m`` (strict).
+
+    Unlike a root computation it is exact on the stability boundary: a zero
+    in the first column (roots on the imaginary axis, e.g. s^3+s^2+s+1)
+    is reported as not Hurwitz.
+    """
+    c = [1.0] + [float(v) for v in coeffs]
+    if any(v <= 0.0 for v in c):
+        return False  # necessary condition: all coefficients positive
+    rows = [c[0::2], c[1::2]]
+    width = len(rows[0])
+    rows[1] = rows[1] + [0.0] * (width - len(rows[1]))
+    for _ in range(len(c) - 2):
+        a, b = rows[-2], rows[-1]
+        if b[0] <= 0.0:
+            return False
+        nxt = [(b[0] * a[j + 1] - a[0] * b[j + 1]) / b[0] for j in range(width - 1)] + [0.0]
+        rows.append(nxt)
+    return all(r[0] > 0.0 for r in rows[: len(c)])

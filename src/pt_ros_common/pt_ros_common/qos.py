@@ -4,13 +4,15 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 __all__ = ["DATA_QOS", "STATUS_QOS"]
 
-#: Data topics (state, output, state_estimate, control): reliable, volatile, last 100 samples
-#: (deep enough that a recorder never loses a sample at 1 kHz).
-DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+#: Data topics (state, output, state_estimate, control): reliable, volatile, last 1000 samples.
+#: A reliable writer drops a sample a slow reader has not acknowledged only when its history
+#: is full, so the depth is what lets a recorder stall for ~1 s at 1 kHz without a gap (at 100
+#: a demo bag lost 9 consecutive samples), while a dead reader still never blocks the loop.
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
 #: ~/status and /diagnostics.
-STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)

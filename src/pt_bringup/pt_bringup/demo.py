@@ -1,0 +1,255 @@
+"""The main job: a paper example as node processes, recorded, plotted and scored.
+
+::
+
+    python -m pt_bringup.demo --example 1        # make demo
+    python -m pt_bringup.demo --example 2        # output feedback: plant, observer, controller
+
+starts ``record_node``, ``controller_node`` (and ``observer_node`` for output
+feedback) and ``plant_node`` from the install tree, each in its own process on
+a private ROS domain (localhost discovery), runs one lockstep episode, stops
+the recorder, and writes into ``runs/<timestamp>-<example>/``: the bag
+(``bag/``), the PNG figures, ``metrics.json`` and ``trajectory.csv``.  It
+prints the metrics table, and checks the recorded control sequence against
+pt_core's sampled-data simulation of the same parameter file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+EXAMPLES = {
+    "1": "example1_ntv",
+    "1-guas": "example1_guas",
+    "1-song": "example1_song2017",
+    "2": "example2_output_feedback",
+    "2-noise": "example2_output_feedback_noise",
+    "3": "example3_smc_tp2",
+    "3-tp3": "example3_smc_tp3",
+    "3-tp4": "example3_smc_tp4",
+}
+
+RECORDED = ["state", "output", "state_estimate", "control", "/plant/status",
+            "/observer/status", "/controller/status", "/clock"]
+
+
+def _share_config(name: str) -> Path:
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = Path(get_package_share_directory("pt_bringup")) / "config" / f"{name}.yaml"
+        if path.exists():
+            return path
+    except Exception:  # noqa: BLE001 - fall back to the source tree
+        pass
+    return Path(__file__).resolve().parents[1] / "config" / f"{name}.yaml"
+
+
+def _exe(pkg: str, exe: str) -> str:
+    from ament_index_python.packages import get_package_prefix
+    return os.path.join(get_package_prefix(pkg), "lib", pkg, exe)
+
+
+class _Processes:
+    """Node processes started by the demo, each in its own process group."""
+
+    def __init__(self, out: Path, env: dict) -> None:
+        self.out, self.env, self.procs = out, env, []
+
+    def start(self, name: str, cmd: list[str]) -> subprocess.Popen:
+        log = open(self.out / f"{name}.log", "w")
+        p = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                             start_new_session=True)
+        p.name = name  # type: ignore[attr-defined]
+        self.procs.append(p)
+        return p
+
+    def check(self) -> None:
+        for p in self.procs:
+            if p.poll() not in (None, 0):
+                tail = (self.out / f"{p.name}.log").read_text()[-2000:]
+                raise RuntimeError(f"{p.name} exited with code {p.returncode}:\n{tail}")
+
+    def stop(self, p: subprocess.Popen, timeout: float = 15.0) -> None:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+            try:
+                p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+
+    def stop_all(self) -> None:
+        for p in reversed(self.procs):
+            self.stop(p)
+
+
+def _wait(node, executor, cond, timeout: float, what: str, procs: _Processes) -> None:
+    end = time.monotonic() + timeout
+    while not cond():
+        procs.check()
+        if time.monotonic() > end:
+            raise RuntimeError(f"timed out after {timeout:.0f} s waiting for {what}")
+        executor.spin_once(timeout_sec=0.05)
+
+
+def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
+               timeout: float) -> Path:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from std_msgs.msg import Float64MultiArray
+    from std_srvs.srv import Trigger
+
+    env = dict(os.environ)
+    env.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 99)))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env["ROS_HOME"] = str(out / "ros_home")
+    env["PYTHONUNBUFFERED"] = "1"
+    domain = int(env["ROS_DOMAIN_ID"])
+    mode = ["-p", "lockstep:=false"] if realtime else []
+    bag = out / "bag"
+    procs = _Processes(out, env)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("demo", context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    status: list = []
+    node.create_subscription(Float64MultiArray, "/plant/status", status.append, 100)
+    try:
+        print(f"demo: ROS_DOMAIN_ID={domain}, localhost discovery, logs in {out}")
+        procs.start("record_node", [_exe("pt_bringup", "record_node"), "--out", str(bag),
+                                    "--topics", *RECORDED])
+        ros = ["--ros-args", "--params-file", str(params), *mode]
+        procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
+        if uses_observer:
+            procs.start("observer", [_exe("pt_observer", "observer_node"), *ros])
+        procs.start("plant", [_exe("pt_plant_sim", "plant_node"), *ros,
+                              "-p", "autostart:=false"])
+
+        def recorder_ready() -> bool:
+            topics = ["state", "control"] + (["state_estimate"] if uses_observer else [])
+            return all(any(i.node_name == "record_node"
+                           for i in node.get_subscriptions_info_by_topic("/" + t))
+                       and node.count_publishers("/" + t) > 0 for t in topics)
+
+        _wait(node, executor, recorder_ready, 60.0, "the recorder and nodes to connect", procs)
+        time.sleep(1.0)  # let the recorder's readers match every writer
+        cli = node.create_client(Trigger, "/plant/reset")
+        _wait(node, executor, cli.service_is_ready, 30.0, "/plant/reset", procs)
+        fut = cli.call_async(Trigger.Request())
+        _wait(node, executor, fut.done, 30.0, "the plant to start", procs)
+        t0 = time.monotonic()
+        _wait(node, executor, lambda: bool(status) and status[-1].data[2] == 1.0, timeout,
+              "the episode to finish", procs)
+        elapsed = time.monotonic() - t0
+        steps = int(status[-1].data[1])
+        print(f"demo: episode of {steps} samples in {elapsed:.1f} s wall "
+              f"({steps / max(elapsed, 1e-9):.0f} samples/s)")
+        time.sleep(1.0)  # last messages reach the recorder
+        procs.stop(procs.procs[0])
+    finally:
+        procs.stop_all()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    return bag
+
+
+def _unique(arr) -> tuple[np.ndarray, np.ndarray]:
+    """Samples by time, first occurrence (lockstep retransmissions are identical)."""
+    t, idx = np.unique(arr.t, return_index=True)
+    return t, arr.data[idx, 1:]
+
+
+def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) -> dict:
+    """Metrics, plots and the pt_core cross-check of a recorded run."""
+    from pt_bringup.bag_io import read_array
+    from pt_core.config import ClosedLoopConfig
+    from pt_core.metrics import compute_metrics
+    from pt_core.plotting import plot_run
+    from pt_core.simulate import Trajectory, simulate_sampled
+
+    cfg = ClosedLoopConfig.from_file(str(params))
+    t, x = _unique(read_array(bag, "state"))
+    tu, u = _unique(read_array(bag, "control"))
+    common = np.intersect1d(t, tu)
+    xs = x[np.searchsorted(t, common)]
+    us = u[np.searchsorted(tu, common), 0]
+    xhat = None
+    if cfg.uses_observer:
+        te, xe = _unique(read_array(bag, "state_estimate"))
+        xhat = xe[np.searchsorted(te, common)]
+    tr = Trajectory(common, xs, us, xs[:, 0], xhat)
+    c = cfg.controller
+    asymptotic = c["law"] == "linear" or (c["law"] == "ntv" and c["ntv.r"] == 0)
+    tp = None if asymptotic else c["tp"]
+    T = cfg.observer["T"] if cfg.uses_observer else None
+    m = compute_metrics(tr, tp, T)
+    if check_reference:
+        ref = simulate_sampled(cfg)
+        both, i_run, i_ref = np.intersect1d(common, ref.t, return_indices=True)
+        scale = np.maximum(np.abs(ref.u[i_ref]), 1e-300)
+        m["samples_recorded_vs_pt_core"] = f"{common.size}/{ref.t.size}"
+        m["max_rel_diff_u_vs_pt_core"] = float(np.max(np.abs(us[i_run] - ref.u[i_ref]) / scale))
+    plot_run(str(out), common, xs, us, xhat, tp, T, title=params.stem)
+    header = "t," + ",".join(f"x{i + 1}" for i in range(xs.shape[1])) + ",u"
+    cols = [common[:, None], xs, us[:, None]]
+    if xhat is not None:
+        header += "," + ",".join(f"xhat{i + 1}" for i in range(xs.shape[1]))
+        cols.append(xhat)
+    np.savetxt(out / "trajectory.csv", np.hstack(cols), delimiter=",", header=header,
+               comments="", fmt="%.17g")
+    with open(out / "metrics.json", "w", encoding="utf-8") as fh:
+        json.dump(m, fh, indent=2)
+    return m
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point (``make demo EXAMPLE=...``)."""
+    ap = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--example", default="1", choices=sorted(EXAMPLES))
+    ap.add_argument("--params-file", default=None, help="use this file instead of an example")
+    ap.add_argument("--out", default=None, help="run directory (default runs/<time>-<name>)")
+    ap.add_argument("--realtime", action="store_true", help="real-time mode instead of lockstep")
+    ap.add_argument("--timeout", type=float, default=600.0, help="episode timeout (s)")
+    args = ap.parse_args(argv)
+    params = Path(args.params_file) if args.params_file else _share_config(EXAMPLES[args.example])
+    from pt_core.config import ClosedLoopConfig
+    try:
+        cfg = ClosedLoopConfig.from_file(str(params))
+    except ValueError as exc:
+        print(f"demo: bad parameter file {params}: {exc}", file=sys.stderr)
+        return 2
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = Path(args.out or Path("runs") / f"{stamp}-{params.stem}").resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"demo: {params.name} -> {out}")
+    try:
+        bag = _run_nodes(params, out, cfg.uses_observer, args.realtime, args.timeout)
+        metrics = analyse(bag, params, out, check_reference=not args.realtime)
+    except RuntimeError as exc:
+        print(f"demo: failed: {exc}", file=sys.stderr)
+        return 1
+    width = max(len(k) for k in metrics)
+    print(f"\n{'metric':<{width}}  value")
+    print(f"{'-' * width}  {'-' * 24}")
+    for key, val in metrics.items():
+        print(f"{key:<{width}}  {val}")
+    print(f"\nbag: {bag}\nplots: {', '.join(sorted(p.name for p in out.glob('*.png')))}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,614 @@
+"""Prescribed-time observer of Section 4.1 (eqs. 29-31, Lemma 2, Example 2).
+
+Plant (eq. 1 with d = 0)::
+
+    x' = A x + B u,   y = c . x,   A = J_n + L_n(a),   B = e_n,
+    c = [b_0, ..., b_{n-1}]
+
+so that ``x_i' = x_{i+1}`` (i < n) and ``x_n' = a . x + u``.  A constant
+nonsingular ``xi = M x`` brings it to the observer canonical form (eq. 29)::
+
+    xi' = J xi + Bxi u + Dxi y,   y = xi_1,
+    Bxi = [b_{n-1}, ..., b_0],   Dxi = [a_n, ..., a_1]
+
+and the observer (eq. 30) is::
+
+    xihat' = J xihat + Bxi u + Dxi y + g(t) (y - xihat_1).
+
+The error ``e = xi - xihat`` obeys ``e' = J e - g(t) e_1`` (eq. 31), i.e.
+``e_1^(n) + sum_q D^(n-q) (g_q e_1) = 0``.  The gains are chosen so that
+``w = mu1^p e_1`` with ``mu1 = T / (T - t)`` and ``p = m0 + n`` solves the
+constant-coefficient ODE ``w^(n) + r_1 w^(n-1) + ... + r_n w = 0``; with
+``delta = 1 / (T - t)`` this gives the closed form
+
+.. math::
+
+    g_q(t) = \\sum_{j=0}^{q} r_{q-j} \\binom{n-q+j}{j} p^{\\underline{j}}
+             \\delta^j, \\qquad r_0 = 1,
+
+which equals the paper's recursion for ``g_i`` read with ``mu1^(i-j)``
+(errata 2, 3) and reproduces Example 2 exactly.  Then ``e_1 ~ mu1^-p`` and
+``e_i ~ mu1^-(p-i+1)``, so ``|e| <= c mu1^-(m0+1)`` (Lemma 2, errata 4).
+The derivation is in ``docs/observer.md``.
+
+``r`` is validated with the corrected sign (errata 1):
+``s^n + r_1 s^(n-1) + ... + r_n`` must be Hurwitz, i.e.
+``Lambda = J - r e_1^T`` is Hurwitz.
+
+After T the paper is silent (errata 5); ``after_T`` selects
+``"constant_gains"`` (``g = r``, the Luenberger observer with error matrix
+Lambda) or ``"open_loop"`` (``g = 0``).  For sampled-data use the guard
+parameters ``freeze_before`` and ``switch_before`` bound the gains before T;
+in addition ``delta`` is always capped (:attr:`PrescribedTimeObserver.delta_max`)
+so that no gain is ever Inf or NaN.
+
+No ROS imports: this module is shared by the simulation and the ROS observer
+node, which call the same :meth:`PrescribedTimeObserver.step`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .validation import (
+    require_choice,
+    require_finite,
+    require_hurwitz,
+    require_int_range,
+    require_nonnegative,
+    require_positive,
+    require_vector,
+)
+
+__all__ = [
+    "AFTER_T_CHOICES",
+    "OUTPUT_HOLD_CHOICES",
+    "MU1_MAX",
+    "GAIN_MAX",
+    "SUBSTEPS_MAX",
+    "observer_canonical_form",
+    "observer_gains",
+    "gain_polynomials",
+    "frozen_rate_factor",
+    "PrescribedTimeObserver",
+]
+
+#: Allowed values of ``after_T`` (errata 5).
+AFTER_T_CHOICES: Tuple[str, ...] = ("constant_gains", "open_loop")
+#: Allowed values of ``output_hold``.
+OUTPUT_HOLD_CHOICES: Tuple[str, ...] = ("linear", "zero")
+#: Hard cap on ``mu1 = T / (T - t)`` used by the guarded gains: ``delta =
+#: mu1 / T`` never exceeds ``MU1_MAX / T`` (nor the overflow bound below).
+MU1_MAX: float = 1e12
+#: Every guarded gain satisfies ``|g_q| <= GAIN_MAX`` (delta is capped so).
+GAIN_MAX: float = 1e300
+#: Upper bound accepted for ``substeps``.
+SUBSTEPS_MAX: int = 1000
+
+_NAME_A = "system.a"
+_NAME_C = "system.c"
+_NAME_T = "T"
+_NAME_M0 = "m0"
+_NAME_R = "r"
+_NAME_XHAT0 = "xhat0"
+_NAME_AFTER = "after_T"
+_NAME_HOLD = "output_hold"
+_NAME_FREEZE = "guard.freeze_before"
+_NAME_SWITCH = "guard.switch_before"
+_NAME_SUB = "substeps"
+
+
+# ---------------------------------------------------------------------------
+# validation helpers
+# ---------------------------------------------------------------------------
+
+def _check_system(a: Iterable[float], c: Iterable[float]) -> Tuple[np.ndarray, np.ndarray]:
+    a_arr = require_vector(_NAME_A, a, min_length=1)
+    c_arr = require_vector(_NAME_C, c, length=a_arr.size)
+    return a_arr, c_arr
+
+
+def _check_gain_params(n: int, T: Optional[float], m0: int,
+                       r: Iterable[float]) -> Tuple[Optional[float], int, np.ndarray]:
+    T_v = require_positive(_NAME_T, T) if T is not None else None
+    m0_v = require_int_range(_NAME_M0, m0, 1)
+    r_v = require_vector(_NAME_R, r, length=n)
+    r_v = require_hurwitz(_NAME_R, r_v,
+                          "s^n + r1 s^(n-1) + ... + rn (observer matrix Lambda = J - r e1^T, "
+                          "errata 1)")
+    return T_v, m0_v, r_v
+
+
+# ---------------------------------------------------------------------------
+# observer canonical form (eq. 29)
+# ---------------------------------------------------------------------------
+
+def _system_matrix(a: np.ndarray) -> np.ndarray:
+    n = a.size
+    A = np.zeros((n, n))
+    A[np.arange(n - 1), np.arange(1, n)] = 1.0
+    A[n - 1, :] += a
+    return A
+
+
+def _observability_matrix(A: np.ndarray, c: np.ndarray) -> np.ndarray:
+    n = c.size
+    O = np.empty((n, n))
+    row = c.astype(float).copy()
+    for k in range(n):
+        O[k] = row
+        row = row @ A
+    return O
+
+
+def observer_canonical_form(a: Iterable[float],
+                            c: Iterable[float]) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Transformation to the observer canonical form, eq. (29).
+
+    Parameters
+    ----------
+    a : array_like, shape (n,)
+        ``[a_1, ..., a_n]``; the last row of ``A = J_n + L_n(a)`` (eq. 1),
+        i.e. ``x_n' = a . x + u``.
+    c : array_like, shape (n,)
+        Output row ``C = [b_0, ..., b_{n-1}]``, ``y = c . x``.
+
+    Returns
+    -------
+    M : numpy.ndarray, shape (n, n)
+        ``xi = M x``; ``M = O_xi^{-1} O_x`` with ``O_x = [c; cA; ...; cA^(n-1)]``
+        and ``O_xi`` the same for ``(J + Dxi e_1^T, e_1^T)``.  Then
+        ``M A M^-1 = J + Dxi e_1^T``, ``M B = Bxi``, ``c M^-1 = e_1^T``.
+    Bxi : numpy.ndarray, shape (n,)
+        ``[b_{n-1}, ..., b_0]`` (the script B of eq. 29).
+    Dxi : numpy.ndarray, shape (n,)
+        ``[a_n, ..., a_1]`` (the script D of eq. 29).
+
+    Raises
+    ------
+    ValueError
+        ``system.a`` / ``system.c`` not finite or of the wrong length, or
+        ``system.c``: ``(A, c)`` not observable.
+    """
+    a_arr, c_arr = _check_system(a, c)
+    n = a_arr.size
+    A = _system_matrix(a_arr)
+    O_x = _observability_matrix(A, c_arr)
+    rank = int(np.linalg.matrix_rank(O_x))
+    if rank < n:
+        raise ValueError(
+            f"{_NAME_C}: (A, c) must be observable (rank of [c; cA; ...; cA^(n-1)] = n = {n}), "
+            f"got rank {rank} for c = {c_arr.tolist()}, a = {a_arr.tolist()}")
+    Dxi = a_arr[::-1].copy()
+    Bxi = c_arr[::-1].copy()
+    A_xi = _system_matrix(np.zeros(n))
+    A_xi[:, 0] += Dxi
+    e1 = np.zeros(n)
+    e1[0] = 1.0
+    O_xi = _observability_matrix(A_xi, e1)  # unit lower triangular
+    M = np.linalg.solve(O_xi, O_x)
+    return M, Bxi, Dxi
+
+
+# ---------------------------------------------------------------------------
+# gains (eq. 30's g_i, closed form of the paper's recursion)
+# ---------------------------------------------------------------------------
+
+def gain_polynomials(n: int, m0: int, r: Iterable[float]) -> np.ndarray:
+    """Coefficients of the gains as polynomials in ``delta = 1 / (T - t)``.
+
+    .. math::
+
+        g_q = \\sum_{j=0}^{q} P_{q-1, j} \\delta^j, \\qquad
+        P_{q-1, j} = r_{q-j} \\binom{n-q+j}{j} p (p-1) \\cdots (p-j+1),
+
+    with ``p = m0 + n`` and ``r_0 = 1`` (``P_{q-1, j} = 0`` for ``j > q``).
+    Because ``delta = mu1 / T`` this is the paper's ``g_i(t, T)`` (eq. 30)
+    with the recursion read as in errata 2, 3.
+
+    Parameters
+    ----------
+    n : int
+        System order, >= 1.
+    m0 : int
+        Integer >= 1 (Lemma 2).
+    r : array_like, shape (n,)
+        ``[r_1, ..., r_n]``; ``s^n + r_1 s^(n-1) + ... + r_n`` must be Hurwitz.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, n + 1)
+        Row ``q - 1`` holds the coefficients of ``delta^0 .. delta^n`` in ``g_q``.
+    """
+    n = require_int_range("n", n, 1)
+    _, m0, r_v = _check_gain_params(n, None, m0, r)
+    p = m0 + n
+    rr = [1.0] + [float(v) for v in r_v]
+    P = np.zeros((n, n + 1))
+    for q in range(1, n + 1):
+        for j in range(q + 1):
+            falling = 1.0
+            for i in range(j):
+                falling *= float(p - i)
+            P[q - 1, j] = rr[q - j] * float(math.comb(n - q + j, j)) * falling
+    if not np.all(np.isfinite(P)):
+        raise ValueError(f"{_NAME_M0}: too large for order n = {n}: the gain coefficients "
+                         f"(m0+n)(m0+n-1)... overflow, got {m0}")
+    return P
+
+
+def _horner_rows(P: Sequence[Sequence[float]], delta: float) -> List[float]:
+    """Evaluate each row of ``P`` (ascending powers) at ``delta`` by Horner."""
+    out = []
+    for q, row in enumerate(P):
+        acc = row[q + 1]
+        for j in range(q, -1, -1):
+            acc = acc * delta + row[j]
+        out.append(acc)
+    return out
+
+
+def observer_gains(t: float, n: int, T: float, m0: int, r: Iterable[float]) -> np.ndarray:
+    """Raw prescribed-time gains ``g_1(t, T), ..., g_n(t, T)`` of eq. (30).
+
+    No guard: valid for ``t < T`` only and unbounded as ``t -> T``.  Use
+    :meth:`PrescribedTimeObserver.gains` for the guarded gains.
+
+    Parameters
+    ----------
+    t : float
+        Time, ``t < T`` (negative t is evaluated by the same formula).
+    n : int
+        System order.
+    T : float
+        Prescribed observer convergence time, > 0.
+    m0 : int
+        Integer >= 1.
+    r : array_like, shape (n,)
+        Hurwitz coefficients (corrected sign, errata 1).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        ``g_q = sum_j r_{q-j} C(n-q+j, j) p^(j falling) delta^j``,
+        ``delta = 1 / (T - t) = mu1 / T``, ``p = m0 + n``.
+    """
+    T_v = require_positive(_NAME_T, T)
+    t_v = require_finite("t", t)
+    if not t_v < T_v:
+        raise ValueError(f"t: the raw gains need t < observer.T = {T_v!r}, got {t_v!r}")
+    P = gain_polynomials(n, m0, r)
+    delta = 1.0 / (T_v - t_v)
+    return np.array(_horner_rows(P.tolist(), delta))
+
+
+def frozen_rate_factor(n: int, m0: int) -> float:
+    """Largest zero ``x_max`` of the generalized Laguerre polynomial ``L_n^(m0)``.
+
+    For large ``delta`` the frozen error matrix ``J - g e_1^T`` has the
+    characteristic polynomial ``sum_j C(n, j) p^(j falling) delta^j s^(n-j)
+    + O(delta^(n-1)) = n! delta^n L_n^(m0)(-s / delta) + ...``, so its
+    eigenvalues are ``-delta x_k + O(1)`` with ``x_k`` the (real, positive)
+    zeros of ``L_n^(m0)``.  The fastest frozen rate is ``x_max delta``; with the
+    gains frozen at ``delta = 1 / freeze_before`` an RK4 step ``h`` needs
+    ``h x_max / freeze_before`` well inside RK4's stability interval (2.78),
+    e.g. ``freeze_before >= x_max * h`` (see ``docs/observer.md``).
+
+    Parameters
+    ----------
+    n : int
+        Order, >= 1.
+    m0 : int
+        Integer >= 1.
+
+    Returns
+    -------
+    float
+        ``x_max`` (e.g. 7.236 for n = 2, m0 = 3: ``p + sqrt(p)``, p = 5).
+    """
+    n = require_int_range("n", n, 1)
+    m0 = require_int_range(_NAME_M0, m0, 1)
+    p = m0 + n
+    coeffs = [1.0]
+    for j in range(1, n + 1):
+        falling = 1.0
+        for i in range(j):
+            falling *= float(p - i)
+        coeffs.append(float(math.comb(n, j)) * falling)
+    return float(np.max(np.abs(np.roots(coeffs))))
+
+
+def _delta_overflow_bound(P: np.ndarray) -> float:
+    """Largest delta for which ``sum_j |P_qj| delta^j <= GAIN_MAX`` for every q
+    (sufficient: each of the at most ``n + 1`` terms is <= GAIN_MAX / (n + 1))."""
+    n = P.shape[0]
+    share = GAIN_MAX / (n + 1)
+    bound = math.inf
+    for q in range(n):
+        for j in range(1, q + 2):
+            coef = abs(float(P[q, j]))
+            if coef > 0.0:
+                bound = min(bound, math.exp((math.log(share) - math.log(coef)) / j))
+    return bound
+
+
+# ---------------------------------------------------------------------------
+# the observer
+# ---------------------------------------------------------------------------
+
+class PrescribedTimeObserver:
+    """Prescribed-time observer, eq. (30), with a sampled-data guard.
+
+    Parameters
+    ----------
+    a : array_like, shape (n,)
+        ``[a_1, ..., a_n]``, last row of ``A`` (eq. 1).
+    c : array_like, shape (n,)
+        ``[b_0, ..., b_{n-1}]``, ``y = c . x``; ``(A, c)`` must be observable.
+    T : float
+        Prescribed convergence time of the estimation error, > 0 (Lemma 2).
+    m0 : int
+        Integer >= 1; the error decays like ``mu1^-(m0+1)`` (Lemma 2).
+    r : array_like, shape (n,)
+        ``s^n + r_1 s^(n-1) + ... + r_n`` Hurwitz (errata 1).
+    xhat0 : array_like, shape (n,)
+        Initial estimate in x coordinates.
+    after_T : {"constant_gains", "open_loop"}
+        Gains from the switch on: ``g = r`` or ``g = 0`` (errata 5).
+    freeze_before : float
+        Seconds, ``0 <= freeze_before < T``.  Before the switch the
+        time-varying gains are evaluated at ``min(t, T - freeze_before)``.
+    switch_before : float
+        Seconds, ``0 <= switch_before < T``.  From ``t >= T - switch_before``
+        on the after-T gains are used (always from ``t >= T``).
+    output_hold : {"linear", "zero"}
+        How :meth:`step` reconstructs y between samples.
+    substeps : int
+        RK4 sub-steps per :meth:`step`, in ``[1, 1000]``.
+
+    Attributes
+    ----------
+    n : int
+        Order.
+    M, Minv : numpy.ndarray
+        ``xi = M x`` and its inverse (read-only).
+    Bxi, Dxi : numpy.ndarray
+        Vectors of eq. (29) (read-only).
+    T, m0, r, after_T, freeze_before, switch_before, output_hold, substeps
+        The validated parameters.
+    gain_poly : numpy.ndarray, shape (n, n + 1)
+        :func:`gain_polynomials` (read-only).
+    t_switch : float
+        ``T - switch_before``: first time of phase ``"after_T"``.
+    t_freeze : float
+        ``T - freeze_before``: the gains are frozen from here to the switch.
+    delta_max : float
+        Hard cap on ``delta = 1 / (T - t)``: ``min(MU1_MAX / T, overflow bound)``.
+    rate_factor : float
+        :func:`frozen_rate_factor` ``(n, m0)``: the frozen error dynamics at
+        ``delta`` have rates up to about ``rate_factor * delta``.
+    """
+
+    def __init__(self, a: Iterable[float], c: Iterable[float], T: float, m0: int,
+                 r: Iterable[float], xhat0: Iterable[float],
+                 after_T: str = "constant_gains", freeze_before: float = 0.0,
+                 switch_before: float = 0.0, output_hold: str = "linear",
+                 substeps: int = 1) -> None:
+        M, Bxi, Dxi = observer_canonical_form(a, c)
+        n = M.shape[0]
+        T_v, m0_v, r_v = _check_gain_params(n, T, m0, r)
+        xhat0_v = require_vector(_NAME_XHAT0, xhat0, length=n)
+        self.after_T: str = require_choice(_NAME_AFTER, after_T, AFTER_T_CHOICES)
+        self.output_hold: str = require_choice(_NAME_HOLD, output_hold, OUTPUT_HOLD_CHOICES)
+        fb = require_nonnegative(_NAME_FREEZE, freeze_before)
+        sb = require_nonnegative(_NAME_SWITCH, switch_before)
+        if not fb < T_v:
+            raise ValueError(f"{_NAME_FREEZE}: must be >= 0 and < observer.T = {T_v!r}, got {fb!r}")
+        if not sb < T_v:
+            raise ValueError(f"{_NAME_SWITCH}: must be >= 0 and < observer.T = {T_v!r}, got {sb!r}")
+        self.substeps: int = require_int_range(_NAME_SUB, substeps, 1, SUBSTEPS_MAX)
+
+        self.n: int = n
+        self.T: float = T_v
+        self.m0: int = m0_v
+        self.p: int = m0_v + n
+        self.freeze_before: float = fb
+        self.switch_before: float = sb
+        self.t_switch: float = T_v - sb
+        self.t_freeze: float = T_v - fb
+
+        Minv = np.linalg.inv(M)
+        P = gain_polynomials(n, m0_v, r_v)
+        self.delta_max: float = min(MU1_MAX / T_v, _delta_overflow_bound(P))
+        self.rate_factor: float = frozen_rate_factor(n, m0_v)
+        for arr in (M, Minv, Bxi, Dxi, r_v, P):
+            arr.setflags(write=False)
+        self.M: np.ndarray = M
+        self.Minv: np.ndarray = Minv
+        self.Bxi: np.ndarray = Bxi
+        self.Dxi: np.ndarray = Dxi
+        self.r: np.ndarray = r_v
+        self.gain_poly: np.ndarray = P
+
+        # plain-float copies used by the integrator (deterministic, no BLAS)
+        self._M = M.tolist()
+        self._Minv = Minv.tolist()
+        self._Bxi = Bxi.tolist()
+        self._Dxi = Dxi.tolist()
+        self._P = P.tolist()
+        self._g_after = r_v.tolist() if self.after_T == "constant_gains" else [0.0] * n
+        self._xhat0 = xhat0_v.copy()
+        self._xi: List[float] = []
+        self.reset()
+
+    # -- gains ------------------------------------------------------------
+    def _gains_list(self, t: float) -> List[float]:
+        t = float(t)
+        if math.isnan(t):
+            raise ValueError("t: must not be NaN")
+        if t >= self.t_switch or t >= self.T:
+            return list(self._g_after)
+        te = t if t > 0.0 else 0.0
+        if te > self.t_freeze:
+            te = self.t_freeze
+        gap = self.T - te
+        delta = 1.0 / gap if gap > 0.0 else self.delta_max
+        if delta > self.delta_max:
+            delta = self.delta_max
+        return _horner_rows(self._P, delta)
+
+    def gains(self, t: float) -> np.ndarray:
+        """Guarded gains ``[g_1, ..., g_n]`` used at time ``t``.
+
+        ``t < 0`` is treated as 0.  Before ``t_switch`` the prescribed-time
+        gains of eq. (30) at ``min(t, T - freeze_before)`` with ``delta``
+        capped at :attr:`delta_max`; from ``t_switch`` (and always from T)
+        on, the after-T gains (``r`` or 0).  Never Inf or NaN.
+
+        Parameters
+        ----------
+        t : float
+            Time (not NaN; +-inf allowed).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+        """
+        return np.array(self._gains_list(t))
+
+    def phase(self, t: float) -> str:
+        """``"prescribed_time"`` for ``t < T - switch_before``, else ``"after_T"``."""
+        t = float(t)
+        if math.isnan(t):
+            raise ValueError("t: must not be NaN")
+        return "after_T" if (t >= self.t_switch or t >= self.T) else "prescribed_time"
+
+    def frozen_error_eigenvalues(self, t: float) -> np.ndarray:
+        """Eigenvalues of ``J - g(t) e_1^T`` with the guarded gains at ``t``.
+
+        The roots of ``s^n + g_1 s^(n-1) + ... + g_n``: the error dynamics
+        (eq. 31) with the gains frozen at their value at ``t``.  ``h`` times
+        the largest magnitude must lie inside RK4's stability region for
+        :meth:`step` to be stable there.
+        """
+        return np.roots(np.concatenate(([1.0], self._gains_list(t))))
+
+    # -- state ------------------------------------------------------------
+    def reset(self, xhat0: Optional[Iterable[float]] = None) -> None:
+        """Set ``xihat = M xhat0`` (the constructor's ``xhat0`` if None)."""
+        if xhat0 is None:
+            x0 = self._xhat0.tolist()
+        else:
+            x0 = require_vector(_NAME_XHAT0, xhat0, length=self.n).tolist()
+        self._xi = _matvec(self._M, x0)
+
+    @property
+    def xihat(self) -> np.ndarray:
+        """Current estimate in xi coordinates (a copy)."""
+        return np.array(self._xi)
+
+    @property
+    def xhat(self) -> np.ndarray:
+        """Current estimate in x coordinates, ``Minv @ xihat``."""
+        return np.array(_matvec(self._Minv, self._xi))
+
+    # -- dynamics ---------------------------------------------------------
+    def _rhs_list(self, t: float, xi: Sequence[float], u: float, y: float) -> List[float]:
+        g = self._gains_list(t)
+        innov = y - xi[0]
+        n = self.n
+        out = [0.0] * n
+        for i in range(n):
+            nxt = xi[i + 1] if i + 1 < n else 0.0
+            out[i] = nxt + self._Bxi[i] * u + self._Dxi[i] * y + g[i] * innov
+        return out
+
+    def rhs(self, t: float, xihat: Iterable[float], u: float, y: float) -> np.ndarray:
+        """Right-hand side of eq. (30) in xi coordinates with the guarded gains.
+
+        ``J xihat + Bxi u + Dxi y + g(t) (y - xihat_1)``.
+
+        Parameters
+        ----------
+        t : float
+        xihat : array_like, shape (n,)
+        u, y : float
+            Input and measured output at ``t``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+        """
+        xi = [float(v) for v in xihat]
+        if len(xi) != self.n:
+            raise ValueError(f"xihat: must have length {self.n} (order n), got {len(xi)}")
+        return np.array(self._rhs_list(t, xi, float(u), float(y)))
+
+    def step(self, t0: float, dt: float, u: float, y0: float, y1: float) -> np.ndarray:
+        """Advance the estimate from ``t0`` to ``t0 + dt`` (classic RK4).
+
+        ``u`` is held constant; y is interpolated linearly between ``y0`` (at
+        ``t0``) and ``y1`` (at ``t0 + dt``) if ``output_hold == "linear"``,
+        held at ``y0`` if ``"zero"``.  ``substeps`` equal RK4 sub-steps.
+        Pure float arithmetic in a fixed order, so the result is bit-for-bit
+        reproducible (the ROS node and the simulation call this method).
+
+        Parameters
+        ----------
+        t0 : float
+            Start time.
+        dt : float
+            Step, >= 0 (0 leaves the state unchanged).
+        u : float
+            Input over the step.
+        y0, y1 : float
+            Output samples at ``t0`` and ``t0 + dt``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            New estimate in x coordinates (:attr:`xhat`).
+        """
+        t0 = require_finite("t0", t0)
+        dt = require_nonnegative("dt", dt)
+        u = require_finite("u", u)
+        y0 = require_finite("y0", y0)
+        y1 = require_finite("y1", y1)
+        N = self.substeps
+        h = dt / N
+        dy = (y1 - y0) if self.output_hold == "linear" else 0.0
+        xi = self._xi
+        n = self.n
+        f = self._rhs_list
+        for k in range(N):
+            ta = t0 + k * h
+            tm = ta + 0.5 * h
+            tb = t0 + dt if k == N - 1 else t0 + (k + 1) * h
+            ya = y0 + dy * (k / N)
+            ym = y0 + dy * ((k + 0.5) / N)
+            yb = y0 + dy * ((k + 1) / N)
+            k1 = f(ta, xi, u, ya)
+            x2 = [xi[i] + 0.5 * h * k1[i] for i in range(n)]
+            k2 = f(tm, x2, u, ym)
+            x3 = [xi[i] + 0.5 * h * k2[i] for i in range(n)]
+            k3 = f(tm, x3, u, ym)
+            x4 = [xi[i] + h * k3[i] for i in range(n)]
+            k4 = f(tb, x4, u, yb)
+            xi = [xi[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                  for i in range(n)]
+        self._xi = xi
+        return self.xhat
+
+
+def _matvec(A: Sequence[Sequence[float]], x: Sequence[float]) -> List[float]:
+    """``A @ x`` with a fixed left-to-right summation order."""
+    out = []
+    for row in A:
+        acc = 0.0
+        for aij, xj in zip(row, x):
+            acc += aij * xj
+        out.append(acc)
+    return out
