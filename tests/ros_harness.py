@@ -12,7 +12,6 @@ import os
 import random
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 from typing import Callable, Optional
@@ -147,5 +146,16 @@ class _Box(list):
     sub = None
 
 
-def python() -> str:
-    return sys.executable
+def derived_params(base: Path, out: Path, **sections: dict) -> Path:
+    """Write a copy of parameter file ``base`` with some values changed, per node section.
+
+    ``derived_params(f, tmp / "p.yaml", plant={"duration": 4.0}, **{"/**": {...}})``.
+    (A ``-p name:=value`` override does not beat a node-specific entry of a parameter file:
+    rcl applies it as a ``/**`` wildcard, so tests change the file instead.)
+    """
+    import yaml
+    doc = yaml.safe_load(Path(base).read_text())
+    for node, values in sections.items():
+        doc.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out

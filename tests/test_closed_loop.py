@@ -6,7 +6,7 @@ import numpy as np
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG
+from ros_harness import CONFIG, derived_params
 
 
 def _done(status: list) -> bool:
@@ -51,3 +51,73 @@ def test_example1_lockstep_matches_pt_core(ros):
     i = np.nonzero(t < 6.0)[0][-1]
     assert np.linalg.norm(x[i]) < 1e-6
     assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 2.0
+
+
+def test_example2_output_feedback_three_processes(ros):
+    params, state, control, estimate = _run_lockstep(ros, "example2_output_feedback",
+                                                     with_observer=True)
+    t, x = _by_time(state)
+    _, u = _by_time(control)
+    te, xhat = _by_time(estimate)
+    assert np.array_equal(t, te)
+    ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
+    np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(xhat, ref.xhat, rtol=1e-12, atol=1e-300)
+    err = np.linalg.norm(x - xhat, axis=1)
+    i_T = np.nonzero(t < 4.0)[0][-1]
+    i_tp = np.nonzero(t < 6.0)[0][-1]
+    assert err[0] > 1.0                       # xhat0 = 0, x0 = [4, -3]
+    assert err[i_T] < 1e-4                    # estimate error ~0 by T
+    assert np.max(err[i_T:]) < 1e-4           # and stays there
+    assert np.linalg.norm(x[i_tp]) < 1e-5     # state ~0 by tp
+    assert np.max(np.abs(u)) < 10.0 and np.all(np.isfinite(u))
+
+
+def test_example2_with_noise_stays_bounded(ros):
+    params, state, control, estimate = _run_lockstep(ros, "example2_output_feedback_noise",
+                                                     with_observer=True)
+    t, x = _by_time(state)
+    _, u = _by_time(control)
+    _, xhat = _by_time(estimate)
+    ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
+    np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
+    after = t >= 6.0
+    # 0.001 sin(3t) on y: state and estimate stay in a small neighbourhood after tp
+    assert np.max(np.linalg.norm(x[after], axis=1)) < 0.05
+    assert np.max(np.linalg.norm((x - xhat)[after], axis=1)) < 0.05
+    assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 50.0
+
+
+def test_example3_sliding_mode_holds_origin_under_disturbance(ros):
+    params, state, control, _ = _run_lockstep(ros, "example3_smc_tp2")
+    t, x = _by_time(state)
+    _, u = _by_time(control)
+    ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
+    np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
+    norm = np.linalg.norm(x, axis=1)
+    assert norm[0] > 1.0
+    after = t >= 2.0
+    assert np.max(norm[after]) < 1e-3          # at the origin after tp and kept there
+    assert np.max(np.abs(u[after])) > 1e-3     # ... by a nonzero control: F persists
+    assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 5.0
+
+
+def test_realtime_mode_200hz_converges(ros):
+    """Nodes on their own timers at wall-clock rate (no timing assertion)."""
+    params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "realtime.yaml",
+                            **{"/**": {"lockstep": False, "rate_hz": 200.0}},
+                            plant={"duration": 4.0, "x0": [-0.5, 0.0, 0.5]},
+                            controller={"tp": 3.0, "guard.freeze_before": 0.05})
+    state = ros.collect("state")
+    control = ros.collect("control")
+    status = ros.collect("/plant/status")
+    ros.start("pt_controller", "controller_node", params)
+    ros.start("pt_plant_sim", "plant_node", params, ("-p", "autostart:=false"))
+    ros.wait_matched([state.sub, control.sub, status.sub])
+    ros.call_trigger("/plant/reset")
+    ros.spin_until(lambda: _done(status), 60.0, "the real-time episode to finish")
+    t, x = _by_time(state)
+    assert t[-1] == 4.0 and len(control) > 100
+    norm = np.linalg.norm(x, axis=1)
+    assert norm[0] > 0.5
+    assert np.all(np.isfinite(norm)) and norm[-1] < 1e-3

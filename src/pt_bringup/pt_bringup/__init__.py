@@ -1,0 +1,1 @@
+"""Bring-up tools of pt_control: bag recording, replay, plotting and export."""

@@ -1,0 +1,576 @@
+"""Small helpers around :mod:`rosbags` for writing and reading rosbag2 bags.
+
+Nothing here imports rclpy, so the readers work on any machine with
+``rosbags`` and ``numpy``.
+
+Writing
+-------
+:class:`BagWriter` writes a rosbag2 bag of format version 9 (what Jazzy's
+``ros2 bag record`` writes), MCAP storage by default, SQLite3 on request.
+Compared to a plain :class:`rosbags.rosbag2.Writer` it
+
+* says ``ros_distro: jazzy`` in ``metadata.yaml``, in the metadata record
+  embedded in the MCAP file and in the SQLite3 ``schema`` table (rosbags
+  hard-codes ``rosbags``);
+* stores each topic's ``offered_qos_profiles`` (a list of QoS dicts in
+  ``metadata.yaml``, the YAML dump of that list inside the storage), in the
+  Jazzy spelling (``history: unknown``, ``reliability: reliable``, infinite
+  durations as ``sec: 9223372036, nsec: 854775807``);
+* adds the ``topic_type_hash`` key to each MCAP channel, as Jazzy's
+  ``rosbag2_storage_mcap`` does.
+
+Reading
+-------
+:func:`iter_messages` yields ``(topic, receive_timestamp_ns, message)`` with
+messages deserialised by rosbags (for types the bag embeds but the Jazzy
+type store lacks, the embedded definitions are used), :func:`iter_raw` the
+CDR bytes instead, and :func:`read_array` collects one
+``std_msgs/msg/Float64MultiArray`` topic of the pt_control wire convention
+(``data[0]`` = sample time, layout label = field names) into a numpy array.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from io import StringIO
+from pathlib import Path
+from typing import Any, Iterable, Iterator, Sequence, cast
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+from rosbags.interfaces import (
+    Connection,
+    ConnectionExtRosbag2,
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import McapWriter, write_channel, write_string
+from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
+from rosbags.typesys import Stores, get_typestore
+from ruamel.yaml import YAML
+
+__all__ = [
+    "ROS_DISTRO",
+    "FLOAT64_MULTI_ARRAY",
+    "CLOCK",
+    "DIAGNOSTIC_ARRAY",
+    "INFINITE_NS",
+    "STORAGE_PLUGINS",
+    "ArrayTopic",
+    "BagWriter",
+    "jazzy_typestore",
+    "make_qos",
+    "qos_from_rclpy",
+    "qos_to_dict",
+    "ns_to_qos_time",
+    "bag_topics",
+    "bag_connections",
+    "resolve_topic",
+    "iter_raw",
+    "iter_messages",
+    "read_array",
+    "read_metadata",
+]
+
+ROS_DISTRO = "jazzy"
+FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
+CLOCK = "rosgraph_msgs/msg/Clock"
+DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
+
+#: ``RMW_DURATION_INFINITE`` in nanoseconds (``rclpy`` reports it this way).
+INFINITE_NS = 2**63 - 1
+
+#: Storage names accepted by :class:`BagWriter` (the ``--storage`` values).
+STORAGE_PLUGINS: dict[str, StoragePlugin] = {
+    "mcap": StoragePlugin.MCAP,
+    "sqlite3": StoragePlugin.SQLITE3,
+}
+
+
+@functools.lru_cache(maxsize=1)
+def jazzy_typestore() -> Any:
+    """Return the (cached) rosbags type store of ROS 2 Jazzy's message types."""
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+# --------------------------------------------------------------------------- QoS
+
+
+def ns_to_qos_time(ns: int) -> QosTime:
+    """Convert a duration in ns to rosbag2's ``{sec, nsec}`` (infinite stays infinite).
+
+    ``2**63 - 1`` ns gives ``sec = 9223372036, nsec = 854775807``, which is
+    exactly ``RMW_DURATION_INFINITE`` as Jazzy's recorder writes it.
+    """
+    ns = max(0, int(ns))
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def make_qos(
+    reliability: str = "reliable",
+    durability: str = "volatile",
+    history: str = "unknown",
+    depth: int = 0,
+) -> Qos:
+    """Build a rosbags :class:`~rosbags.interfaces.Qos` with infinite durations.
+
+    The defaults reproduce what Fast DDS reports for a default rclpy publisher
+    (history is not part of the discovery data, hence ``unknown`` / depth 0).
+
+    Parameters
+    ----------
+    reliability, durability, history
+        Lower-case rmw names (``"reliable"``, ``"best_effort"``,
+        ``"transient_local"``, ``"keep_last"`` ...).
+    depth
+        History depth.
+    """
+    inf = ns_to_qos_time(INFINITE_NS)
+    return Qos(
+        QosHistory[history.upper()],
+        int(depth),
+        QosReliability[reliability.upper()],
+        QosDurability[durability.upper()],
+        inf,
+        inf,
+        QosLiveliness.AUTOMATIC,
+        inf,
+        False,
+    )
+
+
+def _duration_ns(value: Any) -> int:
+    """Return the ns of an ``rclpy.duration.Duration``-like value (or of an int)."""
+    ns = getattr(value, "nanoseconds", value)
+    return int(ns)
+
+
+def qos_from_rclpy(profile: Any) -> Qos:
+    """Convert an ``rclpy.qos.QoSProfile`` (duck-typed) to a rosbags ``Qos``.
+
+    rclpy's policy enums carry the rmw integer values, which rosbags' enums
+    share, so the conversion is value by value.
+    """
+
+    def enum(cls: type, value: Any) -> Any:
+        try:
+            return cls(int(value))
+        except (TypeError, ValueError):
+            return cls.UNKNOWN
+
+    return Qos(
+        enum(QosHistory, profile.history),
+        int(profile.depth),
+        enum(QosReliability, profile.reliability),
+        enum(QosDurability, profile.durability),
+        ns_to_qos_time(_duration_ns(profile.deadline)),
+        ns_to_qos_time(_duration_ns(profile.lifespan)),
+        enum(QosLiveliness, profile.liveliness),
+        ns_to_qos_time(_duration_ns(profile.liveliness_lease_duration)),
+        bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+def qos_to_dict(qos: Qos) -> dict[str, Any]:
+    """Return the Jazzy ``metadata.yaml`` dict of one QoS profile."""
+    return {
+        "history": qos.history.name.lower(),
+        "depth": qos.depth,
+        "reliability": qos.reliability.name.lower(),
+        "durability": qos.durability.name.lower(),
+        "deadline": {"sec": qos.deadline.sec, "nsec": qos.deadline.nsec},
+        "lifespan": {"sec": qos.lifespan.sec, "nsec": qos.lifespan.nsec},
+        "liveliness": qos.liveliness.name.lower(),
+        "liveliness_lease_duration": {
+            "sec": qos.liveliness_lease_duration.sec,
+            "nsec": qos.liveliness_lease_duration.nsec,
+        },
+        "avoid_ros_namespace_conventions": qos.avoid_ros_namespace_conventions,
+    }
+
+
+# ------------------------------------------------------------------------ writer
+
+
+def _yaml() -> YAML:
+    yaml = YAML(typ="safe")
+    yaml.default_flow_style = False
+    yaml.width = 4096  # keep long scalars (type hashes) on one line
+    return yaml
+
+
+def _set_distro(metadata_text: str, distro: str) -> str:
+    """Return the serialized bag metadata with ``ros_distro`` replaced."""
+    data = _yaml().load(metadata_text)
+    if isinstance(data, dict):
+        info = data.get("rosbag2_bagfile_information", data)
+        info["ros_distro"] = distro
+    out = StringIO()
+    _yaml().dump(data, out)
+    return out.getvalue().strip()
+
+
+class _JazzyMcapWriter(McapWriter):
+    """rosbags' MCAP storage writer that also stores ``topic_type_hash``."""
+
+    def add_connection(self, connection: Connection, offered_qos_profiles: str) -> None:
+        """Add a channel with Jazzy's two metadata keys."""
+        from io import BytesIO
+
+        from rosbags.rosbag2.storage_mcap import Channel
+
+        metadata = BytesIO()
+        write_string(metadata, "offered_qos_profiles")
+        write_string(metadata, offered_qos_profiles)
+        write_string(metadata, "topic_type_hash")
+        write_string(metadata, connection.digest)
+        self.channels.append(
+            Channel(
+                connection.id,
+                connection.msgtype,
+                connection.topic,
+                cast(ConnectionExtRosbag2, connection.ext).serialization_format,
+                metadata.getvalue(),
+            )
+        )
+        self.channel_stats[connection.id] = 0
+        write_channel(self.chunk.bio, self.channels[-1], self.schemas)
+
+
+class _JazzyWriter(Writer):
+    """rosbags ``Writer`` whose bags say ``ros_distro: jazzy`` everywhere."""
+
+    STORAGE_PLUGINS = {
+        StoragePlugin.SQLITE3: Sqlite3Writer,
+        StoragePlugin.MCAP: _JazzyMcapWriter,
+    }
+    distro = ROS_DISTRO
+
+    def close(self) -> None:
+        """Close the storage and write a ``metadata.yaml`` naming the distro."""
+        storage = self.storage
+        assert storage is not None
+        storage_close = storage.close
+        distro = self.distro
+
+        def close_storage(version: int, metadata: str) -> None:
+            if isinstance(storage, Sqlite3Writer):
+                storage.cursor.execute("UPDATE schema SET ros_distro = ?", (distro,))
+            storage_close(version, _set_distro(metadata, distro))
+
+        storage.close = close_storage  # type: ignore[method-assign]
+        super().close()
+        text = self.metapath.read_text("utf8")
+        tmp = self.metapath.with_suffix(".yaml.tmp")
+        tmp.write_text(_set_distro(text, distro) + "\n", "utf8")
+        tmp.replace(self.metapath)
+
+
+@dataclass
+class BagWriter:
+    """Write a rosbag2 bag (version 9, Jazzy flavoured); use as a context manager.
+
+    Parameters
+    ----------
+    path
+        Bag directory to create; it must not exist.
+    storage
+        ``"mcap"`` (default) or ``"sqlite3"``.
+    custom_data
+        Optional string pairs for ``metadata.yaml``'s ``custom_data``.
+
+    Examples
+    --------
+    >>> with BagWriter("/tmp/bag") as bag:                    # doctest: +SKIP
+    ...     bag.add_topic("/state", FLOAT64_MULTI_ARRAY, [make_qos()])
+    ...     bag.write("/state", 1_000, cdr_bytes)
+    """
+
+    path: Path | str
+    storage: str = "mcap"
+    custom_data: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.path = Path(self.path)
+        try:
+            plugin = STORAGE_PLUGINS[self.storage.lower()]
+        except KeyError:
+            raise ValueError(
+                f"storage: must be one of {sorted(STORAGE_PLUGINS)}, got {self.storage!r}"
+            ) from None
+        self._writer = _JazzyWriter(self.path, version=9, storage_plugin=plugin)
+        for key, value in self.custom_data.items():
+            self._writer.set_custom_data(key, value)
+        self._connections: dict[str, Connection] = {}
+        self._counts: dict[str, int] = {}
+        self._open = False
+
+    # lifecycle ---------------------------------------------------------------
+    def open(self) -> "BagWriter":
+        """Create the bag directory and the storage file."""
+        self._writer.open()
+        self._open = True
+        return self
+
+    def close(self) -> None:
+        """Finish the storage file and write ``metadata.yaml`` (idempotent)."""
+        if self._open:
+            self._open = False
+            self._writer.close()
+
+    def abort(self) -> None:
+        """Give up without writing metadata (after an error)."""
+        if self._open:
+            self._open = False
+            self._writer.abort()
+
+    def __enter__(self) -> "BagWriter":
+        return self.open()
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        if exc_type is None or issubclass(exc_type, (KeyboardInterrupt, SystemExit)):
+            self.close()
+        else:
+            self.abort()
+
+    # topics ------------------------------------------------------------------
+    def add_topic(
+        self,
+        topic: str,
+        msgtype: str,
+        offered_qos_profiles: Sequence[Qos] = (),
+        *,
+        msgdef: str | None = None,
+        rihs01: str | None = None,
+    ) -> Connection:
+        """Register a topic (once) and return its connection.
+
+        The message definition and ``RIHS01`` hash come from the Jazzy type
+        store unless ``msgdef`` and ``rihs01`` are given.
+
+        Raises
+        ------
+        ValueError
+            The type is unknown to the type store and no definition was given.
+        """
+        if topic in self._connections:
+            return self._connections[topic]
+        store = jazzy_typestore()
+        if (msgdef is None or rihs01 is None) and msgtype not in store.types:
+            raise ValueError(f"{topic}: message type {msgtype!r} unknown to the Jazzy typestore")
+        conn = self._writer.add_connection(
+            topic,
+            msgtype,
+            typestore=store,
+            msgdef=msgdef,
+            rihs01=rihs01,
+            offered_qos_profiles=list(offered_qos_profiles),
+        )
+        self._connections[topic] = conn
+        self._counts[topic] = 0
+        return conn
+
+    def has_topic(self, topic: str) -> bool:
+        """Return whether ``topic`` is registered."""
+        return topic in self._connections
+
+    def write(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
+        """Write one CDR-serialised message of a registered topic."""
+        self._writer.write(self._connections[topic], int(timestamp_ns), data)
+        self._counts[topic] += 1
+
+    def write_message(self, topic: str, timestamp_ns: int, msg: Any) -> None:
+        """Serialise a rosbags message object of a registered topic and write it."""
+        conn = self._connections[topic]
+        self.write(topic, timestamp_ns, jazzy_typestore().serialize_cdr(msg, conn.msgtype))
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Messages written per topic."""
+        return dict(self._counts)
+
+
+# ------------------------------------------------------------------------ reader
+
+
+def read_metadata(path: Path | str) -> dict[str, Any]:
+    """Return ``rosbag2_bagfile_information`` of a bag's ``metadata.yaml``."""
+    data = _yaml().load((Path(path) / "metadata.yaml").read_text("utf8"))
+    return cast(dict, data["rosbag2_bagfile_information"])
+
+
+def _reader(path: Path | str) -> AnyReader:
+    return AnyReader([Path(path)], default_typestore=jazzy_typestore())
+
+
+def bag_topics(path: Path | str) -> dict[str, tuple[str, int]]:
+    """Return ``{topic: (msgtype, message_count)}`` of a bag."""
+    with _reader(path) as reader:
+        return {
+            name: (info.msgtype or "", info.msgcount) for name, info in reader.topics.items()
+        }
+
+
+def bag_connections(path: Path | str) -> dict[str, tuple[str, list[Qos]]]:
+    """Return ``{topic: (msgtype, offered_qos_profiles)}`` of a bag.
+
+    The QoS list joins the profiles of all connections of a topic (empty
+    when the recorder stored none).
+    """
+    out: dict[str, tuple[str, list[Qos]]] = {}
+    with _reader(path) as reader:
+        for conn in reader.connections:
+            offered = list(getattr(conn.ext, "offered_qos_profiles", []) or [])
+            if conn.topic in out:
+                out[conn.topic][1].extend(offered)
+            else:
+                out[conn.topic] = (conn.msgtype, offered)
+    return out
+
+
+def resolve_topic(available: Iterable[str], name: str) -> str | None:
+    """Find ``name`` among bag topic names.
+
+    Matching order: exact; with a leading ``/``; any topic ending in
+    ``/name`` (the first, in sorted order). Returns ``None`` if none match.
+    """
+    names = sorted(available)
+    if name in names:
+        return name
+    absolute = "/" + name.lstrip("/")
+    if absolute in names:
+        return absolute
+    suffix = "/" + name.strip("/")
+    for candidate in names:
+        if candidate.endswith(suffix):
+            return candidate
+    return None
+
+
+def _select(reader: AnyReader, topics: Iterable[str] | None) -> list[Connection]:
+    if topics is None:
+        return list(reader.connections)
+    names = list(reader.topics)
+    wanted = {resolve_topic(names, t) for t in topics} - {None}
+    return [c for c in reader.connections if c.topic in wanted]
+
+
+def iter_raw(
+    path: Path | str, topics: Iterable[str] | None = None
+) -> Iterator[tuple[Connection, int, bytes]]:
+    """Yield ``(connection, receive_timestamp_ns, cdr_bytes)`` in time order."""
+    with _reader(path) as reader:
+        conns = _select(reader, topics)
+        if not conns:
+            return
+        yield from reader.messages(connections=conns)
+
+
+def iter_messages(
+    path: Path | str, topics: Iterable[str] | None = None
+) -> Iterator[tuple[str, int, Any]]:
+    """Yield ``(topic, receive_timestamp_ns, message)`` in time order.
+
+    Parameters
+    ----------
+    path
+        Bag directory.
+    topics
+        Topic names to read (matched by :func:`resolve_topic`); ``None`` = all.
+
+    Notes
+    -----
+    Messages that fail to deserialise are skipped.
+    """
+    with _reader(path) as reader:
+        conns = _select(reader, topics)
+        if not conns:
+            return
+        for conn, ts, raw in reader.messages(connections=conns):
+            try:
+                msg = reader.deserialize(raw, conn.msgtype)
+            except Exception:  # noqa: BLE001 - a bad record must not stop a read
+                continue
+            yield conn.topic, ts, msg
+
+
+@dataclass
+class ArrayTopic:
+    """One Float64MultiArray topic of a bag, in the pt_control wire convention.
+
+    Attributes
+    ----------
+    topic
+        Topic name as stored in the bag.
+    labels
+        Field names from the first message's layout label (``["t", "x1", ...]``);
+        generic ``c<i>`` names pad it when a message is longer.
+    receive_ns
+        Receive timestamps (int64 ns), shape ``(N,)``.
+    data
+        Message data, shape ``(N, M)``; shorter messages are padded with NaN.
+    """
+
+    topic: str
+    labels: list[str]
+    receive_ns: np.ndarray
+    data: np.ndarray
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times ``data[:, 0]``."""
+        return self.data[:, 0] if self.data.size else np.zeros(0)
+
+    def column(self, label: str) -> np.ndarray:
+        """Return the column called ``label``."""
+        return self.data[:, self.labels.index(label)]
+
+    def __len__(self) -> int:
+        return int(self.receive_ns.shape[0])
+
+
+def _labels_of(msg: Any) -> list[str]:
+    dims = getattr(getattr(msg, "layout", None), "dim", None) or []
+    if not dims:
+        return []
+    label = str(dims[0].label)
+    return [s.strip() for s in label.split(",")] if label else []
+
+
+def read_array(path: Path | str, topic: str) -> ArrayTopic:
+    """Read a Float64MultiArray topic into an :class:`ArrayTopic`.
+
+    Raises
+    ------
+    KeyError
+        The bag has no such topic.
+    TypeError
+        The topic is not a Float64MultiArray.
+    """
+    topics = bag_topics(path)
+    name = resolve_topic(topics, topic)
+    if name is None:
+        raise KeyError(f"topic {topic!r} not in bag {path} (has {sorted(topics)})")
+    if topics[name][0] != FLOAT64_MULTI_ARRAY:
+        raise TypeError(f"{name} is {topics[name][0]}, not {FLOAT64_MULTI_ARRAY}")
+    labels: list[str] = []
+    stamps: list[int] = []
+    rows: list[np.ndarray] = []
+    for _, ts, msg in iter_messages(path, [name]):
+        if not labels:
+            labels = _labels_of(msg)
+        stamps.append(ts)
+        rows.append(np.asarray(msg.data, dtype=float))
+    width = max([len(labels)] + [r.shape[0] for r in rows]) if (rows or labels) else 0
+    labels = labels + [f"c{i}" for i in range(len(labels), width)]
+    data = np.full((len(rows), width), math.nan)
+    for i, r in enumerate(rows):
+        data[i, : r.shape[0]] = r
+    return ArrayTopic(name, labels, np.asarray(stamps, dtype=np.int64), data)
