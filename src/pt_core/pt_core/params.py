@@ -70,19 +70,31 @@ class ParamSpec:
         return self.default(n) if callable(self.default) else self.default
 
 
+def _doc(text: str):
+    """Attach a README description to an order-dependent default."""
+    def wrap(fn):
+        fn.doc = text
+        return fn
+    return wrap
+
+
+@_doc("zeros(n)")
 def _zeros(n: int) -> list[float]:
     return [0.0] * n
 
 
+@_doc("[1, 0, ..., 0]")
 def _e1(n: int) -> list[float]:
     return [1.0] + [0.0] * (n - 1)
 
 
+@_doc("(s+1)^n: [n, ..., 1]")
 def _binomial_r(n: int) -> list[float]:
     # (s + 1)^n: a Hurwitz default for the observer's Lambda
     return [float(math.comb(n, i)) for i in range(1, n + 1)]
 
 
+@_doc("(s+1)^(n-1)")
 def _binomial_l(n: int) -> list[float]:
     return [float(math.comb(n - 1, i - 1)) for i in range(1, n)] or []
 
@@ -192,7 +204,7 @@ CONTROLLER = COMMON + [
     ParamSpec("smc.k", "double", 3.0, "Gain k of Theorem 3 (k > n).", lo=0.0, hi=1e6),
     ParamSpec("smc.h_a", "double", 1.0, "Shape a of h in Theorem 3.", lo=0.0, hi=1e6),
     ParamSpec("smc.h_b", "double", 1.0, "Shape b of h in Theorem 3.", lo=0.0, hi=1e6),
-    ParamSpec("smc.dbar", "double_array", lambda n: [0.0] * (n + 1),
+    ParamSpec("smc.dbar", "double_array", _doc("zeros(n+1)")(lambda n: [0.0] * (n + 1)),
               "Bound |F| <= dbar = c0 + sum c_i |x_i|: [c0, c1..cn]."),
     ParamSpec("smc.l", "double_array", _binomial_l,
               "Post-tp surface l_1..l_(n-1) (Remark 6), Hurwitz-checked."),
@@ -205,7 +217,7 @@ CONTROLLER = COMMON + [
     ParamSpec("linear.gains", "double_array", [0.0],
               "Explicit K (length n); [0.0] = derive K from linear.k."),
     ParamSpec("song2017.k", "double", 1.0, "Gain k of the Song et al. 2017 law.", lo=0.0, hi=1e6),
-    ParamSpec("song2017.gains", "double_array", lambda n: [0.6] * (n - 1),
+    ParamSpec("song2017.gains", "double_array", _doc("[0.6]*(n-1)")(lambda n: [0.6] * (n - 1)),
               "k_1..k_(n-1) of the Song et al. 2017 law (Example 1: 0.6, 0.6)."),
     ParamSpec("song2017.reading", "string", "corrected",
               "Factor v^-m (corrected, default) or v^m (as printed) in the Song law.",
@@ -326,3 +338,32 @@ def spec_of(node: str, name: str) -> ParamSpec:
 
 
 Builder = Callable[[Mapping[str, Any]], Any]
+
+
+def markdown_tables() -> str:
+    """The parameter reference of README.md, generated from the specs."""
+    lines: list[str] = []
+    shown_common = {s.name for s in COMMON}
+    groups = [("Common to all nodes (`/**` section)", COMMON)] + [
+        (f"`{node}`", [s for s in specs if s.name not in shown_common])
+        for node, specs in NODE_SPECS.items()]
+    for title, specs in groups:
+        lines += [f"#### {title}", "", "| parameter | type | default | range / choices | ro | "
+                  "description |", "|---|---|---|---|---|---|"]
+        for s in specs:
+            default = s.default.doc if callable(s.default) else repr(s.default)
+            if s.choices:
+                rng = " \\| ".join(s.choices)
+            elif s.lo is not None:
+                rng = f"[{s.lo}, {s.hi}]" if s.kind == "int" else f"[{s.lo:g}, {s.hi:g}]"
+            else:
+                rng = ""
+            desc = s.description.replace("|", "\\|")
+            lines.append(f"| `{s.name}` | {s.kind} | {default} | {rng} | "
+                         f"{'yes' if s.read_only else ''} | {desc} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(markdown_tables())

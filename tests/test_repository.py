@@ -1,0 +1,86 @@
+"""The repository keeps what every ROS package and the README promise."""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ["pt_core", "pt_ros_common", "pt_plant_sim", "pt_observer", "pt_controller",
+            "pt_bringup"]
+
+
+def _entry_points(pkg: str) -> dict[str, str]:
+    tree = ast.parse((ROOT / "src" / pkg / "setup.py").read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.keyword) and node.arg == "entry_points":
+            scripts = ast.literal_eval(node.value)["console_scripts"]
+            return dict(s.replace(" ", "").split("=") for s in scripts)
+    raise AssertionError(f"{pkg}: no entry_points")
+
+
+@pytest.mark.parametrize("pkg", PACKAGES)
+def test_package_metadata(pkg):
+    root = ET.parse(ROOT / "src" / pkg / "package.xml").getroot()
+    assert root.get("format") == "3"
+    assert root.findtext("name") == pkg
+    assert root.find("export/build_type").text == "ament_python"
+    assert (ROOT / "src" / pkg / "resource" / pkg).exists()
+    cfg = (ROOT / "src" / pkg / "setup.cfg").read_text()
+    assert f"install_scripts=$base/lib/{pkg}" in cfg
+    deps = {e.text for e in root if e.tag.endswith("depend")}
+    sources = "\n".join(p.read_text() for p in (ROOT / "src" / pkg / pkg).glob("*.py"))
+    for ros_pkg in ("rclpy", "std_msgs", "rosgraph_msgs", "std_srvs", "diagnostic_msgs",
+                    "rcl_interfaces", "pt_core", "pt_ros_common"):
+        if re.search(rf"^\s*(from|import) {ros_pkg}\b", sources, re.M):
+            assert ros_pkg in deps, f"{pkg} imports {ros_pkg} without depending on it"
+    for target in _entry_points(pkg).values():
+        module, func = target.split(":")
+        path = ROOT / "src" / pkg / (module.replace(".", "/") + ".py")
+        assert path.exists(), f"{pkg}: entry point {target} has no module"
+        assert f"def {func}(" in path.read_text()
+
+
+def test_pt_core_is_ros_free():
+    for path in (ROOT / "src" / "pt_core").rglob("*.py"):
+        text = path.read_text()
+        assert not re.search(r"^\s*(import|from) (rclpy|std_msgs|rosgraph_msgs)\b", text, re.M), path
+
+
+@pytest.mark.parametrize("launch", sorted((ROOT / "src/pt_bringup/launch").glob("*.launch.py")))
+def test_launch_files_name_real_packages_and_configs(launch):
+    text = launch.read_text()
+    compile(text, str(launch), "exec")
+    helper = (ROOT / "src/pt_bringup/pt_bringup/launch_helpers.py").read_text()
+    compile(helper, "launch_helpers.py", "exec")
+    config = re.search(r'example_launch\("([^"]+)"', text).group(1)
+    assert (ROOT / "src/pt_bringup/config" / config).exists()
+    for pkg, exe in re.findall(r'package="(\w+)", executable="(\w+)"', helper):
+        assert exe in _entry_points(pkg), f"{pkg} has no executable {exe}"
+
+
+def test_readme_parameter_reference_is_current():
+    spec = importlib.util.spec_from_file_location("upd", ROOT / "tools/update_readme_params.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    text = (ROOT / "README.md").read_text()
+    assert mod.render(text) == text, "run tools/update_readme_params.py"
+
+
+def test_readme_gives_the_two_commands_and_ci_calls_the_test_one():
+    text = (ROOT / "README.md").read_text()
+    assert "make demo" in text and "make test" in text
+    assert "make test" in (ROOT / ".ci/run").read_text()
+
+
+def test_every_example_file_loads():
+    from pt_core.config import ClosedLoopConfig
+    files = sorted((ROOT / "src/pt_bringup/config").glob("*.yaml"))
+    assert len(files) == 8
+    for f in files:
+        ClosedLoopConfig.from_file(str(f))
