@@ -14,11 +14,13 @@ import signal
 import subprocess
 import time
 from pathlib import Path
+from collections.abc import Sequence
 from typing import Callable, Optional
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
 
 REPO = Path(__file__).resolve().parents[1]
@@ -49,7 +51,9 @@ class RosTestEnv:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=self.domain)
         self.node = Node("test_probe", context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
+        # the C++ events executor dispatches callbacks fast enough to see every sample of a
+        # kHz lockstep loop even on a loaded machine (SingleThreadedExecutor did not)
+        self.executor = EventsExecutor(context=self.ctx)
         self.executor.add_node(self.node)
 
     # -- processes ---------------------------------------------------------------------
@@ -108,7 +112,13 @@ class RosTestEnv:
                 if p.poll() is not None and p.returncode not in (0, None):
                     raise AssertionError(f"{p.args[0]} exited with {p.returncode}:\n"
                                          f"{self.log(p)[-3000:]}")
-            self.executor.spin_once(timeout_sec=0.05)
+            self._spin_burst()
+
+    def _spin_burst(self, budget_s: float = 0.05) -> None:
+        """Run ready callbacks back to back for up to ``budget_s`` (keeps up at ~kHz)."""
+        end = time.monotonic() + budget_s
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
 
     def call_trigger(self, service: str, timeout: float = 20.0) -> str:
         """Call a std_srvs/Trigger service (e.g. ``/plant/reset``) and return its message."""
@@ -121,29 +131,55 @@ class RosTestEnv:
         assert res.success, res.message
         return res.message
 
-    def wait_matched(self, subs: list, timeout: float = 30.0) -> None:
-        """Wait until every probe subscription is matched with at least one publisher."""
+    def wait_matched(self, subs: list, timeout: float = 30.0, settle: float = 1.0) -> None:
+        """Wait until every probe subscription is matched with at least one publisher.
+
+        Matching is seen by the reader first; ``settle`` seconds more let every writer
+        match the reader too, so that no sample published afterwards is lost.
+        """
         self.spin_until(lambda: all(s.get_publisher_count() > 0 for s in subs), timeout,
                         "probe subscriptions to match their publishers")
+        end = time.monotonic() + settle
+        self.spin_until(lambda: time.monotonic() > end, settle + 5.0, "discovery to settle")
 
-    def collect(self, topic: str, msg_type=Float64MultiArray, depth: int = 1000) -> list:
-        """Subscribe and keep every message received on ``topic`` in a list.
+    def collect(self, topic: str, msg_type=Float64MultiArray, depth: int = 1000) -> "_Box":
+        """Subscribe and keep every message received on ``topic``.
 
-        The list has the subscription as attribute ``sub`` (for :meth:`wait_matched`).
+        The subscription is raw (bytes are stored, deserialised on access) so the probe keeps
+        up with a kHz loop; the box has the subscription as attribute ``sub``.
         """
         from pt_ros_common.qos import DATA_QOS
         from rclpy.qos import QoSProfile
-        box = _Box()
+        box = _Box(msg_type)
         qos = QoSProfile(history=DATA_QOS.history, depth=depth,
                          reliability=DATA_QOS.reliability, durability=DATA_QOS.durability)
-        box.sub = self.node.create_subscription(msg_type, topic, box.append, qos)
+        box.sub = self.node.create_subscription(msg_type, topic, box.append, qos, raw=True)
         return box
 
 
-class _Box(list):
-    """A list of received messages that remembers its subscription."""
+class _Box(Sequence):
+    """Messages received by a raw subscription, deserialised lazily."""
 
     sub = None
+
+    def __init__(self, msg_type) -> None:
+        self._type = msg_type
+        self._raw: list[bytes] = []
+        self._cache: dict[int, object] = {}
+
+    def append(self, raw: bytes) -> None:
+        self._raw.append(raw)
+
+    def __len__(self) -> int:
+        return len(self._raw)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        i = range(len(self._raw))[i]
+        if i not in self._cache:
+            self._cache[i] = deserialize_message(self._raw[i], self._type)
+        return self._cache[i]
 
 
 def derived_params(base: Path, out: Path, **sections: dict) -> Path:
@@ -159,3 +195,28 @@ def derived_params(base: Path, out: Path, **sections: dict) -> Path:
         doc.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
     out.write_text(yaml.safe_dump(doc, sort_keys=False))
     return out
+
+
+def start_process(env: RosTestEnv, cmd: list, name: str) -> subprocess.Popen:
+    """Start any command (e.g. ``record_node --out BAG``, ``pt-replay BAG ...``) like
+    :meth:`RosTestEnv.start`: in ``env``'s domain, its own process group, output to
+    ``<tmp>/<name>.log``, ended by ``env.close()`` (by PID) if still running."""
+    log = open(env.tmp / f"{name}.log", "w")
+    p = subprocess.Popen([str(c) for c in cmd], env=env.env, stdout=log,
+                         stderr=subprocess.STDOUT, start_new_session=True)
+    p.log_path = log.name  # type: ignore[attr-defined]
+    env.procs.append(p)
+    return p
+
+
+def wait_exit(env: RosTestEnv, p: subprocess.Popen, timeout: float, what: str) -> int:
+    """Spin the probe until process ``p`` (started by ``env``) exits; return its code.
+
+    Fails with the process log on timeout (the process is left to ``env.close()``)."""
+    end = time.monotonic() + timeout
+    while p.poll() is None:
+        if time.monotonic() > end:
+            raise AssertionError(f"timeout after {timeout} s waiting for {what} to exit\n"
+                                 f"{env.log(p)[-3000:]}")
+        env.executor.spin_once(timeout_sec=0.05)
+    return p.returncode

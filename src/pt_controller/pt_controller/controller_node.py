@@ -16,8 +16,10 @@ ntv.k 8.0``) are validated by pt_core and take effect at the next sample.
 from __future__ import annotations
 
 import math
+import time
 from typing import Optional
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
@@ -29,9 +31,9 @@ from pt_ros_common.health import Health
 from pt_ros_common.messages import field_labels, make_array
 from pt_ros_common.node_main import run_node
 from pt_ros_common.parameters import NodeParameters
-from pt_ros_common.qos import DATA_QOS, STATUS_QOS
+from pt_ros_common.qos import STATUS_QOS, data_qos
 
-STATUS_LABELS = ["t", "phase", "mu", "u", "u_raw", "saturated"]
+STATUS_LABELS = ["t", "phase", "mu", "u", "u_raw", "saturated", "stale"]
 
 
 class ControllerNode(Node):
@@ -49,9 +51,12 @@ class ControllerNode(Node):
         self.last_t: Optional[float] = None
         self.last_input: Optional[tuple[float, list[float]]] = None
         self.last_out = None
-        self.pub = self.create_publisher(Float64MultiArray, "control", DATA_QOS)
+        self.last_rx = 0.0
+        self.stale = False
+        qos = data_qos(v["qos.reliability"])
+        self.pub = self.create_publisher(Float64MultiArray, "control", qos)
         self.status_pub = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
-        self.create_subscription(Float64MultiArray, self.topic, self._on_input, DATA_QOS)
+        self.create_subscription(Float64MultiArray, self.topic, self._on_input, qos)
         self.create_service(Trigger, "~/reset", self._on_reset)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.health.publish, clock=wall)
@@ -81,12 +86,34 @@ class ControllerNode(Node):
         if t == 0.0 and self.last_t not in (None, 0.0):
             self.health.event("new_episode", "input time restarted at 0")
         self.last_input = (t, x)
+        self.last_rx = time.monotonic()
         if self.lockstep:
             self._evaluate(t, x)
 
     def _tick(self) -> None:
-        if self.last_input is not None:
-            self._evaluate(*self.last_input)
+        """Real time: the law on the latest input, or the safe control when it is stale."""
+        if self.last_input is None:
+            return
+        timeout = self.params.values["input_timeout"]
+        if timeout > 0.0 and time.monotonic() - self.last_rx > timeout:
+            self._publish_stale(self.last_input[0], timeout)
+            return
+        if self.stale:
+            self.stale = False
+            self.health.set_state(DiagnosticStatus.OK, "running")
+            self.health.event("input_fresh", "input fresh again; law resumed")
+        self._evaluate(*self.last_input)
+
+    def _publish_stale(self, t: float, timeout: float) -> None:
+        action = self.params.values["stale_action"]
+        u = self.last_out.u if (action == "hold" and self.last_out is not None) else 0.0
+        if not self.stale:
+            self.stale = True
+            self.health.set_state(DiagnosticStatus.WARN,
+                                  f"input older than {timeout} s: publishing {action} u = {u}")
+        self.health.event("stale_input", f"no {self.topic} for > {timeout} s; u = {u} ({action})")
+        self.pub.publish(make_array(t, [u], ["t", "u"]))
+        self.status_pub.publish(make_array(t, [-1.0, 0.0, u, u, 0.0, 1.0], STATUS_LABELS))
 
     def _evaluate(self, t: float, x: list[float]) -> None:
         try:
@@ -104,11 +131,13 @@ class ControllerNode(Node):
         self.last_out = out
         self.pub.publish(make_array(t, [u], ["t", "u"]))
         self.status_pub.publish(make_array(
-            t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated)], STATUS_LABELS))
+            t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0],
+            STATUS_LABELS))
 
     def _diag_values(self):
         out = self.last_out
         return [("t", self.last_t), ("phase", PHASE_NAMES.get(out.phase) if out else None),
+                ("input_stale", self.stale),
                 ("mu", out.mu if out else None), ("u", out.u if out else None),
                 ("law", self.params.values["law"])]
 

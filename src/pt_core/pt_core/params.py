@@ -112,7 +112,12 @@ COMMON = [
               "current sample has arrived, and the observer and controller answer each input "
               "sample (deterministic closed loop); False: real time, every node works on its "
               "own rate_hz timer.", read_only=True),
+    ParamSpec("qos.reliability", "string", "reliable",
+              "Reliability of the data topics: reliable | best_effort (all nodes alike).",
+              read_only=True, choices=("reliable", "best_effort")),
 ]
+
+STALE_ACTIONS = ("zero", "hold")
 
 PLANT = COMMON + [
     ParamSpec("x0", "double_array", _zeros, "Initial state x(0) of each episode (length n)."),
@@ -123,6 +128,12 @@ PLANT = COMMON + [
     ParamSpec("autostart", "bool", True,
               "Start the first episode as soon as a controller is connected; False: wait for "
               "a call of ~/reset (lets recorders and tests connect first).", read_only=True),
+    ParamSpec("control_timeout", "double", 0.1,
+              "Real time: apply stale_control when the last control is older than this "
+              "(wall-clock s; 0 = never).", lo=0.0, hi=3600.0),
+    ParamSpec("stale_control", "string", "zero",
+              "Control applied while control is stale: zero | hold (the last value).",
+              choices=STALE_ACTIONS),
     ParamSpec("lockstep_timeout", "double", 0.5,
               "Lockstep: re-publish the current sample if no control came within this many "
               "wall-clock seconds.", lo=0.001, hi=3600.0),
@@ -167,6 +178,10 @@ OBSERVER = COMMON + [
               "Output between samples: linear (interpolate y_k-1 -> y_k) | zero (hold y_k-1).",
               choices=("linear", "zero")),
     ParamSpec("substeps", "int", 1, "RK4 sub-steps per sample period.", lo=1, hi=10000),
+    ParamSpec("input_timeout", "double", 0.1,
+              "Real time: report the control as stale when older than this (wall-clock s; "
+              "the model keeps integrating with the last control; 0 = never).",
+              lo=0.0, hi=3600.0),
     ParamSpec("guard.switch_before", "double", 0.0,
               GUARD_DOC + "switch to the after-T gains this many seconds before T.",
               lo=0.0, hi=1e9),
@@ -186,6 +201,12 @@ CONTROLLER = COMMON + [
     ParamSpec("tp", "double", 6.0, "Prescribed time tp (s since the episode start).",
               lo=0.0, hi=1e9),
     ParamSpec("u_max", "double", 0.0, "Actuator limit |u| <= u_max (0 = none).", lo=0.0, hi=1e12),
+    ParamSpec("input_timeout", "double", 0.1,
+              "Real time: publish stale_action when the input is older than this (wall-clock "
+              "s; 0 = never).", lo=0.0, hi=3600.0),
+    ParamSpec("stale_action", "string", "zero",
+              "Control published while the input is stale: zero | hold (the last value).",
+              choices=STALE_ACTIONS),
     ParamSpec("guard.switch_before", "double", 0.0,
               GUARD_DOC + "switch to the post-tp law this many seconds before tp.",
               lo=0.0, hi=1e9),

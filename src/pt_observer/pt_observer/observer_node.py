@@ -16,8 +16,10 @@ a ``rate_hz`` timer integrates with the latest control received.
 
 from __future__ import annotations
 
+import time
 from typing import Optional
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
@@ -28,7 +30,7 @@ from pt_ros_common.health import Health
 from pt_ros_common.messages import field_labels, make_array
 from pt_ros_common.node_main import run_node
 from pt_ros_common.parameters import NodeParameters
-from pt_ros_common.qos import DATA_QOS, STATUS_QOS
+from pt_ros_common.qos import STATUS_QOS, data_qos
 
 STATUS_LABELS = ["t", "phase", "g1"]
 MAX_BUFFERED_CONTROLS = 1000
@@ -45,10 +47,11 @@ class ObserverNode(Node):
         self.lockstep = v["lockstep"]
         self.labels = field_labels("xhat", v["order"])
         self.health = Health(self, self._diag_values)
-        self.pub = self.create_publisher(Float64MultiArray, "state_estimate", DATA_QOS)
+        qos = data_qos(v["qos.reliability"])
+        self.pub = self.create_publisher(Float64MultiArray, "state_estimate", qos)
         self.status_pub = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
-        self.create_subscription(Float64MultiArray, "output", self._on_output, DATA_QOS)
-        self.create_subscription(Float64MultiArray, "control", self._on_control, DATA_QOS)
+        self.create_subscription(Float64MultiArray, "output", self._on_output, qos)
+        self.create_subscription(Float64MultiArray, "control", self._on_control, qos)
         self.create_service(Trigger, "~/reset", self._on_reset)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.health.publish, clock=wall)
@@ -65,6 +68,8 @@ class ObserverNode(Node):
         self.pending: Optional[tuple[float, float]] = None   # newest output not yet used
         self.controls: dict[float, float] = {}               # lockstep: u by sample time
         self.u_latest: Optional[float] = None                 # real time
+        self.u_rx = time.monotonic()
+        self.stale = False
 
     def _on_params(self, values: dict, built) -> None:
         # gains change at the next sample; the estimate itself carries over
@@ -111,6 +116,7 @@ class ObserverNode(Node):
             self._process()
         else:
             self.u_latest = u
+            self.u_rx = time.monotonic()
 
     def _process(self) -> None:
         """Lockstep: integrate to the pending output once u(t_prev) is known."""
@@ -122,8 +128,20 @@ class ObserverNode(Node):
             del self.controls[old]
 
     def _tick(self) -> None:
-        if self.pending is not None and self.u_latest is not None:
-            self._step(self.u_latest)
+        """Real time: integrate to the newest output with the latest control."""
+        if self.pending is None or self.u_latest is None:
+            return
+        timeout = self.params.values["input_timeout"]
+        stale = timeout > 0.0 and time.monotonic() - self.u_rx > timeout
+        if stale != self.stale:
+            self.stale = stale
+            self.health.set_state(
+                DiagnosticStatus.WARN if stale else DiagnosticStatus.OK,
+                f"control older than {timeout} s: integrating with the last one"
+                if stale else "running")
+        if stale:
+            self.health.event("stale_control", f"no control for > {timeout} s")
+        self._step(self.u_latest)
 
     def _step(self, u: float) -> None:
         t, y = self.pending

@@ -36,9 +36,9 @@ from pt_ros_common.health import Health
 from pt_ros_common.messages import field_labels, make_array
 from pt_ros_common.node_main import run_node
 from pt_ros_common.parameters import NodeParameters
-from pt_ros_common.qos import DATA_QOS, STATUS_QOS
+from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos
 
-STATUS_LABELS = ["t", "k", "done", "u"]
+STATUS_LABELS = ["t", "k", "done", "u", "stale"]
 
 
 class PlantNode(Node):
@@ -55,12 +55,13 @@ class PlantNode(Node):
         self.n = v["order"]
         self.state_labels = field_labels("x", self.n)
         self.health = Health(self, self._diag_values)
-        self.pub_state = self.create_publisher(Float64MultiArray, "state", DATA_QOS)
-        self.pub_output = self.create_publisher(Float64MultiArray, "output", DATA_QOS)
+        qos = data_qos(v["qos.reliability"])
+        self.pub_state = self.create_publisher(Float64MultiArray, "state", qos)
+        self.pub_output = self.create_publisher(Float64MultiArray, "output", qos)
         self.pub_status = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
         self.pub_clock = (self.create_publisher(ClockMsg, "/clock", DATA_QOS)
                           if v["publish_clock"] else None)
-        self.create_subscription(Float64MultiArray, "control", self._on_control, DATA_QOS)
+        self.create_subscription(Float64MultiArray, "control", self._on_control, qos)
         self.create_service(Trigger, "~/reset", self._on_reset)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.health.publish, clock=wall)
@@ -78,6 +79,9 @@ class PlantNode(Node):
         self.k = 0
         self.x = np.array(self.x0, dtype=float)
         self.u = 0.0
+        self.u_received = 0.0
+        self.last_control_rx = time.monotonic()
+        self.stale = False
         self.started = False
         self.done = False
         self.last_publish = -1e9
@@ -110,8 +114,8 @@ class PlantNode(Node):
         y = self.plant.output(self.x, self.k, t)
         self.pub_state.publish(make_array(t, self.x.tolist(), self.state_labels))
         self.pub_output.publish(make_array(t, [y], ["t", "y"]))
-        self.pub_status.publish(make_array(t, [float(self.k), float(self.done), self.u],
-                                           STATUS_LABELS))
+        self.pub_status.publish(make_array(
+            t, [float(self.k), float(self.done), self.u, float(self.stale)], STATUS_LABELS))
         self.last_publish = time.monotonic()
 
     def _advance(self, u: float) -> None:
@@ -150,7 +154,25 @@ class PlantNode(Node):
         self.started = True
         self._publish_sample()
         if not self.done:
-            self._advance(self.u)
+            self._advance(self._held_control())
+
+    def _held_control(self) -> float:
+        """Real time: the latest control, or stale_control once it is too old."""
+        v = self.params.values
+        timeout = v["control_timeout"]
+        if timeout > 0.0 and time.monotonic() - self.last_control_rx > timeout:
+            if not self.stale:
+                self.stale = True
+                self.health.set_state(DiagnosticStatus.WARN, f"control older than {timeout} s:"
+                                                             f" applying {v['stale_control']}")
+            self.health.event("stale_control", f"no control for > {timeout} s "
+                                               f"({v['stale_control']})")
+            return self.u_received if v["stale_control"] == "hold" else 0.0
+        if self.stale:
+            self.stale = False
+            self.health.set_state(DiagnosticStatus.OK, "running")
+            self.health.event("control_fresh", "control fresh again")
+        return self.u_received
 
     def _on_control(self, msg: Float64MultiArray) -> None:
         res = self.health.accept(msg, ["t", "u"], "control")
@@ -158,7 +180,8 @@ class PlantNode(Node):
             return
         t, (u,) = res
         if not self.lockstep:
-            self.u = u
+            self.u_received = u
+            self.last_control_rx = time.monotonic()
             return
         if self.done or not self.started or t != self.t:
             return  # an answer to an earlier sample (retransmission), or after the end

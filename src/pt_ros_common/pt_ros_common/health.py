@@ -80,6 +80,11 @@ class Health:
             self._last_log[key] = now
             (self._node.get_logger().warn if warn else self._node.get_logger().info)(text)
 
+    def set_state(self, level: bytes, message: str) -> None:
+        """Set the level and message of the next /diagnostics status."""
+        self.level = level
+        self.message = message
+
     def publish(self) -> None:
         """Publish one DiagnosticStatus of this node on /diagnostics."""
         st = DiagnosticStatus()

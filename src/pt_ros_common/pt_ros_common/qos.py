@@ -2,7 +2,7 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["DATA_QOS", "STATUS_QOS"]
+__all__ = ["DATA_QOS", "STATUS_QOS", "data_qos"]
 
 #: Data topics (state, output, state_estimate, control): reliable, volatile, last 1000 samples.
 #: A reliable writer drops a sample a slow reader has not acknowledged only when its history
@@ -16,3 +16,11 @@ DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+
+
+def data_qos(reliability: str) -> QoSProfile:
+    """:data:`DATA_QOS` with the reliability of the ``qos.reliability`` parameter."""
+    rel = (ReliabilityPolicy.BEST_EFFORT if reliability == "best_effort"
+           else ReliabilityPolicy.RELIABLE)
+    return QoSProfile(history=DATA_QOS.history, depth=DATA_QOS.depth, reliability=rel,
+                      durability=DATA_QOS.durability)
