@@ -115,6 +115,11 @@ COMMON = [
     ParamSpec("qos.reliability", "string", "reliable",
               "Reliability of the data topics: reliable | best_effort (all nodes alike).",
               read_only=True, choices=("reliable", "best_effort")),
+    ParamSpec("executor", "string", "single_threaded",
+              "rclpy executor spinning the node: single_threaded (SingleThreadedExecutor) | "
+              "events (rclpy.experimental.EventsExecutor; experimental: a node spun by it "
+              "stopped answering ~/reset here).",
+              read_only=True, choices=("events", "single_threaded")),
 ]
 
 STALE_ACTIONS = ("zero", "hold")

@@ -32,7 +32,7 @@ from std_srvs.srv import Trigger
 
 from pt_core.config import build_plant
 from pt_core.simulate import sample_time
-from pt_ros_common.health import Health
+from pt_ros_common.health import Health, TimerStats
 from pt_ros_common.messages import field_labels, make_array
 from pt_ros_common.node_main import run_node
 from pt_ros_common.parameters import NodeParameters
@@ -66,6 +66,7 @@ class PlantNode(Node):
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.health.publish, clock=wall)
         self.armed = v["autostart"]
+        self.timing = TimerStats(self.dt, int(60 * self.rate))
         self._start_episode()
         if self.lockstep:
             self.create_timer(min(0.02, v["lockstep_timeout"]), self._watchdog, clock=wall)
@@ -120,12 +121,16 @@ class PlantNode(Node):
 
     def _advance(self, u: float) -> None:
         self.u = u
-        self.x = self.plant.step(self.x, u, self.t, self.dt)
-        self.k += 1
-        if not np.all(np.isfinite(self.x)):
-            self.health.level = DiagnosticStatus.ERROR
-            self.health.message = f"state not finite at t = {self.t}: episode stopped"
+        x = self.plant.step(self.x, u, self.t, self.dt)
+        if not np.all(np.isfinite(x)):
+            # keep the last finite sample (never publish NaN/Inf) and stop the episode
+            self.health.set_state(DiagnosticStatus.ERROR, f"state not finite after t = "
+                                  f"{self.t} (u = {u}): episode stopped")
+            self.health.event("state_not_finite", f"integration from t = {self.t} with u = {u}")
             self.done = True
+            return
+        self.x = x
+        self.k += 1
         if self.last_k is not None and self.k >= self.last_k:
             self.done = True
 
@@ -151,6 +156,7 @@ class PlantNode(Node):
         """Real time: publish sample k, then integrate to k + 1 with the latest control."""
         if not self.armed:
             return
+        self.timing.tick(time.monotonic())
         self.started = True
         self._publish_sample()
         if not self.done:
@@ -190,7 +196,7 @@ class PlantNode(Node):
 
     def _diag_values(self):
         return [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
-                ("norm_x", float(np.linalg.norm(self.x)))]
+                ("norm_x", float(np.linalg.norm(self.x)))] + self.timing.values()
 
 
 def main(argv=None) -> int:

@@ -10,7 +10,10 @@ reaches an integrator or a control law.
 from __future__ import annotations
 
 import time
+from collections import deque
 from typing import Callable, Optional, Sequence
+
+import numpy as np
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -19,7 +22,7 @@ from std_msgs.msg import Float64MultiArray
 from .messages import MalformedMessage, parse_array
 from .qos import STATUS_QOS
 
-__all__ = ["Health"]
+__all__ = ["Health", "TimerStats"]
 
 LOG_EVERY_S = 5.0
 
@@ -104,3 +107,44 @@ class Health:
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(arr)
+
+
+class TimerStats:
+    """Period statistics of a fixed-rate timer (real-time mode), for /diagnostics.
+
+    Parameters
+    ----------
+    period : float
+        Nominal period (s).
+    keep : int
+        Number of most recent intervals kept.
+    """
+
+    def __init__(self, period: float, keep: int) -> None:
+        self.period = period
+        self.intervals: deque = deque(maxlen=max(keep, 10))
+        self.last: Optional[float] = None
+        self.ticks = 0
+
+    def tick(self, now: float) -> None:
+        """Record a timer callback at monotonic time ``now``."""
+        if self.last is not None:
+            self.intervals.append(now - self.last)
+        self.last = now
+        self.ticks += 1
+
+    def summary(self) -> dict:
+        """Jitter |interval - period| p50/p99/max (ms) and missed periods (> 1.5 periods)."""
+        if not self.intervals:
+            return {}
+        iv = np.asarray(self.intervals)
+        jit = np.abs(iv - self.period) * 1e3
+        return {"ticks": self.ticks, "jitter_p50_ms": float(np.percentile(jit, 50)),
+                "jitter_p99_ms": float(np.percentile(jit, 99)), "jitter_max_ms": float(jit.max()),
+                "missed_periods": int(np.sum(np.floor(iv / self.period + 0.5) - 1)),
+                "mean_period_ms": float(iv.mean() * 1e3)}
+
+    def values(self) -> list[tuple[str, str]]:
+        """``(key, value)`` pairs for a DiagnosticStatus."""
+        return [(f"timer.{k}", f"{v:.6g}" if isinstance(v, float) else str(v))
+                for k, v in self.summary().items()]

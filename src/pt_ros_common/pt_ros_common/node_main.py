@@ -7,6 +7,7 @@ from typing import Callable, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 
 from .parameters import BadParameterFile
 
@@ -19,7 +20,9 @@ def run_node(factory: Callable[[], "rclpy.node.Node"], argv: Sequence[str] | Non
     node = None
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
+        kind = node.get_parameter("executor").value if node.has_parameter("executor") \
+            else "single_threaded"
+        executor = EventsExecutor() if kind == "events" else SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
     except BadParameterFile as exc:
