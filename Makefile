@@ -31,7 +31,7 @@ test-core: build
 	$(RUN) python -m pytest src/pt_core/test
 
 bench: build
-	$(RUN) python benchmarks/bench_laws.py
+	$(RUN) python benchmarks/run.py
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

@@ -1,0 +1,236 @@
+"""Closed loop over DDS: lockstep steps per second against a bare rclpy ping-pong.
+
+    tools/with_env.sh .venv python benchmarks/bench_loop.py [--seconds 8] [--json]
+
+Measured in one run, as ratios: a ping-pong of the same message between two
+processes (the middleware's limit here), the state-feedback lockstep loop
+(plant -> controller -> plant, Example 1) and the output-feedback loop (plant
+-> observer -> controller -> plant, Example 2), each with the
+SingleThreadedExecutor and the EventsExecutor, reliable QoS.  Also: real-time
+mode at 500 Hz and 1 kHz (plant timer jitter and missed periods from its
+/diagnostics, CPU per node) and resident memory of each node process against
+a bare rclpy node.  Needs the workspace built (make build).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+INSTALL = ROOT / "ros2_ws" / "install"
+CONFIG = ROOT / "src" / "pt_bringup" / "config"
+
+
+def _exe(pkg: str, exe: str) -> str:
+    return str(INSTALL / pkg / "lib" / pkg / exe)
+
+
+class World:
+    """A private ROS domain with processes and an in-process probe."""
+
+    def __init__(self, tmp: Path) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.tmp = tmp
+        self.domain = random.randint(150, 199)
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain),
+                        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_HOME=str(tmp / "ros"))
+        self.procs: list[subprocess.Popen] = []
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=self.domain)
+        self.node = rclpy.create_node("bench", context=self.ctx)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+
+    def start(self, cmd: list[str], name: str) -> subprocess.Popen:
+        p = subprocess.Popen(cmd, env=self.env, stdout=open(self.tmp / f"{name}.log", "w"),
+                             stderr=subprocess.STDOUT, start_new_session=True)
+        self.procs.append(p)
+        return p
+
+    def spin_for(self, seconds: float, cond=None) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end and not (cond and cond()):
+            self.ex.spin_once(timeout_sec=0.02)
+
+    def close(self) -> None:
+        import rclpy
+        for p in self.procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+        for p in self.procs:
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+def _params(base: str, tmp: Path, name: str, common: dict, plant: dict) -> Path:
+    doc = yaml.safe_load((CONFIG / base).read_text())
+    doc["/**"]["ros__parameters"].update(common)
+    doc["plant"]["ros__parameters"].update(plant)
+    out = tmp / name
+    out.write_text(yaml.safe_dump(doc))
+    return out
+
+
+def _cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def pingpong(seconds: float, executor: str) -> dict:
+    with tempfile.TemporaryDirectory() as d:
+        w = World(Path(d))
+        try:
+            w.start([sys.executable, str(ROOT / "benchmarks/_pingpong.py"), "pong",
+                     "--executor", executor], "pong")
+            out = subprocess.run([sys.executable, str(ROOT / "benchmarks/_pingpong.py"), "ping",
+                                  "--seconds", str(seconds), "--executor", executor],
+                                 env=w.env, capture_output=True, text=True, timeout=seconds + 60)
+            return json.loads(out.stdout.strip().splitlines()[-1])
+        finally:
+            w.close()
+
+
+def lockstep(example: str, observer: bool, seconds: float, executor: str) -> dict:
+    from std_msgs.msg import Float64MultiArray
+    from std_srvs.srv import Trigger
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        w = World(tmp)
+        try:
+            params = _params(example, tmp, "p.yaml", {"executor": executor},
+                             {"duration": 1e6, "autostart": False})
+            ros = ["--ros-args", "--params-file", str(params)]
+            nodes = {"controller": w.start([_exe("pt_controller", "controller_node"), *ros], "c")}
+            if observer:
+                nodes["observer"] = w.start([_exe("pt_observer", "observer_node"), *ros], "o")
+            nodes["plant"] = w.start([_exe("pt_plant_sim", "plant_node"), *ros], "p")
+            status: list = []
+            w.node.create_subscription(Float64MultiArray, "/plant/status",
+                                       lambda m: status.append((time.monotonic(), m.data[1])), 10)
+            cli = w.node.create_client(Trigger, "/plant/reset")
+            w.spin_for(30.0, cli.service_is_ready)
+            w.spin_for(1.0)
+            fut = cli.call_async(Trigger.Request())
+            w.spin_for(30.0, fut.done)
+            w.spin_for(2.0)  # warm-up
+            k0 = status[-1] if status else (time.monotonic(), 0.0)
+            cpu0 = {n: _cpu_s(p.pid) for n, p in nodes.items()}
+            w.spin_for(seconds)
+            k1 = status[-1]
+            el = k1[0] - k0[0]
+            res = {"steps_per_s": (k1[1] - k0[1]) / el}
+            res.update({f"cpu_{n}": (_cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
+            res.update({f"rss_mb_{n}": _rss_mb(p.pid) for n, p in nodes.items()})
+            return res
+        finally:
+            w.close()
+
+
+def realtime(rate: float, seconds: float) -> dict:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from std_srvs.srv import Trigger
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        w = World(tmp)
+        try:
+            params = _params("example1_ntv.yaml", tmp, "p.yaml",
+                             {"lockstep": False, "rate_hz": rate},
+                             {"duration": 0.0, "autostart": False})
+            ros = ["--ros-args", "--params-file", str(params)]
+            nodes = {"controller": w.start([_exe("pt_controller", "controller_node"), *ros], "c"),
+                     "plant": w.start([_exe("pt_plant_sim", "plant_node"), *ros], "p")}
+            diag: dict = {}
+
+            def on_diag(msg: DiagnosticArray) -> None:
+                for st in msg.status:
+                    if st.name.endswith("/plant"):
+                        diag.update({kv.key: kv.value for kv in st.values})
+
+            w.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+            cli = w.node.create_client(Trigger, "/plant/reset")
+            w.spin_for(30.0, cli.service_is_ready)
+            w.spin_for(1.0)
+            cpu0 = {n: _cpu_s(p.pid) for n, p in nodes.items()}
+            fut = cli.call_async(Trigger.Request())
+            w.spin_for(30.0, fut.done)
+            t0 = time.monotonic()
+            w.spin_for(seconds + 1.5)
+            el = time.monotonic() - t0
+            res = {k.removeprefix("timer."): float(v) for k, v in diag.items()
+                   if k.startswith("timer.")}
+            res.update({f"cpu_{n}": (_cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
+            if res.get("ticks"):
+                res["missed_fraction"] = res["missed_periods"] / res["ticks"]
+            return res
+        finally:
+            w.close()
+
+
+def bare_node_rss() -> float:
+    code = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('bare'); "
+            "import sys; print('ready', flush=True); time.sleep(30)")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    try:
+        p.stdout.readline()
+        time.sleep(1.0)
+        return _rss_mb(p.pid)
+    finally:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seconds", type=float, default=8.0, help="measurement window per case")
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--quick", action="store_true", help="3 s windows, fewer cases")
+    a = ap.parse_args(argv)
+    sec = 3.0 if a.quick else a.seconds
+    out: dict = {"date": time.strftime("%Y-%m-%d %H:%M"), "load_avg": os.getloadavg()[0]}
+    execs = ["single_threaded"] if a.quick else ["single_threaded", "events"]
+    for ex in execs:
+        out[f"pingpong_{ex}"] = pingpong(sec, ex)
+    out["lockstep_ex1_single_threaded"] = lockstep("example1_ntv.yaml", False, sec,
+                                                   "single_threaded")
+    out["lockstep_ex2_single_threaded"] = lockstep("example2_output_feedback.yaml", True, sec,
+                                                   "single_threaded")
+    base = out["pingpong_single_threaded"]["round_trips_per_s"]
+    for key in ("lockstep_ex1_single_threaded", "lockstep_ex2_single_threaded"):
+        out[key]["ratio_to_pingpong"] = out[key]["steps_per_s"] / base
+    for rate in ([500.0] if a.quick else [500.0, 1000.0]):
+        out[f"realtime_{int(rate)}hz"] = realtime(rate, sec if a.quick else max(sec, 30.0))
+    out["bare_rclpy_node_rss_mb"] = bare_node_rss()
+    if a.json:
+        print(json.dumps(out, indent=2))
+    else:
+        for k, v in out.items():
+            print(f"{k}: {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
