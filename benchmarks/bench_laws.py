@@ -23,7 +23,7 @@ round (as :mod:`timeit` does).
 
 Run from the repository root::
 
-    PYTHONPATH=src/pt_core /work/venv/bin/python benchmarks/bench_laws.py [--quick] [--json]
+    tools/with_env.sh .venv python benchmarks/bench_laws.py [--quick] [--json]
 
 With ``--json`` the table goes to stderr and stdout holds exactly one JSON
 object (so ``... --json > bench.json`` works).

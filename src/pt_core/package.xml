@@ -13,6 +13,9 @@
   <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-sympy</test_depend>
+  <test_depend>python3-mpmath</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -7,7 +7,9 @@
 writes ``trajectory.csv`` (``t,x1..xn,u`` then ``xhat1..xhatn`` with an
 observer), ``metrics.json`` and the PNG figures of :mod:`pt_core.plotting`.
 ``--mode continuous`` runs the ``solve_ivp`` reference instead of the
-sampled-data loop.
+sampled-data loop.  Exit status: 0 on success, 2 for an invalid parameter file
+(the reason on stderr), 1 when the run itself fails (e.g. the continuous solver
+gives up on a discontinuous law).
 """
 
 from __future__ import annotations
@@ -74,6 +76,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError) as exc:
         print(f"pt-sim: error: {exc}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:  # e.g. the continuous reference's solver gave up
+        print(f"pt-sim: run failed: {exc}", file=sys.stderr)
+        return 1
     width = max(len(k) for k in metrics)
     for key, val in metrics.items():
         print(f"{key:<{width}}  {val}")

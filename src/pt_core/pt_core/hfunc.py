@@ -22,7 +22,10 @@ gives, with c = a + b and ``e = exp(-c|x|)`` in [0, 1],
 
 No intermediate exceeds max(1, c^2/min(a,b)^2) in magnitude, so there is no
 overflow for any finite x (and h(+-inf) = 1/a, -1/b), no cancellation near
-0 (``expm1``), and the sign of h is the sign of x.
+0 (``expm1``), and the sign of h is the sign of x.  For |x| < 1e-200 the
+value is x itself (h(x) = x (1 + O(c x)) and c x < 1e-193 there): otherwise
+``expm1(-c x)`` underflows for subnormal x and small a, b, giving h(x) = 0 for
+x != 0.
 """
 
 from __future__ import annotations
@@ -39,6 +42,9 @@ __all__ = ["check_h_params", "h", "dh", "h_and_dh", "h_scalar"]
 #: Smallest and largest a, b accepted (the range the stability tests cover).
 H_PARAM_MIN = 1e-9
 H_PARAM_MAX = 1e6
+
+#: Below this |x|, h(x) = x to far better than double precision (c |x| < 1e-193).
+_TINY = 1e-200
 
 
 def check_h_params(a: float, b: float, prefix: str = "h") -> tuple[float, float]:
@@ -81,10 +87,12 @@ def h_scalar(x: float, a: float, b: float) -> Tuple[float, float]:
     if x >= 0.0:
         e = math.exp(-c * x)
         den = a + b * e
-        return -math.expm1(-c * x) / den, c * c * e / (den * den)
+        val = -math.expm1(-c * x) / den if x > _TINY else x
+        return val, c * c * e / (den * den)
     e = math.exp(c * x)
     den = a * e + b
-    return math.expm1(c * x) / den, c * c * e / (den * den)
+    val = math.expm1(c * x) / den if x < -_TINY else x
+    return val, c * c * e / (den * den)
 
 
 def h_and_dh(x, a: float, b: float):
@@ -111,6 +119,7 @@ def h_and_dh(x, a: float, b: float):
         pos = x >= 0.0
         den = np.where(pos, a + b * e, a * e + b)
         val = np.where(pos, -em1, em1) / den
+        val = np.where(np.abs(x) < _TINY, x, val)
         der = c * c * e / (den * den)
     return val, der
 

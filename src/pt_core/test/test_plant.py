@@ -1,0 +1,194 @@
+"""Plants of eq. (1): RK4 steps, disturbances, measurement noise."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from pt_core.plant import CanonicalPlant, Disturbance, MeasurementNoise
+
+
+def _chain_exact(x0, u, dt):
+    """Exact solution of x_i' = x_{i+1}, x_n' = u after dt: a polynomial in dt."""
+    n = len(x0)
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = sum(x0[i + m] * dt ** m / math.factorial(m) for m in range(n - i)) \
+            + u * dt ** (n - i) / math.factorial(n - i)
+    return out
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4])
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_rk4_exact_for_chain_up_to_order4(n, substeps, seed):
+    """RK4 reproduces polynomials of degree <= 4 exactly: the chain's solution with constant
+    u has degree n, so the step is exact up to round-off for n <= 4."""
+    rng = np.random.default_rng(seed + n)
+    plant = CanonicalPlant([0.0] * n, substeps=substeps)
+    for _ in range(5):
+        x0 = rng.uniform(-2, 2, n)
+        u = float(rng.uniform(-3, 3))
+        dt = float(rng.uniform(0.01, 2.0))
+        np.testing.assert_allclose(plant.step(x0, u, 0.3, dt), _chain_exact(x0, u, dt),
+                                   rtol=1e-13, atol=1e-13)
+
+
+def test_rk4_chain_order5_is_fourth_order(seed):
+    """n = 5: degree-5 solution, so RK4 has a local error ~ dt^5 (halving dt: / 32)."""
+    rng = np.random.default_rng(seed)
+    plant = CanonicalPlant([0.0] * 5, substeps=1)
+    x0 = rng.uniform(-1, 1, 5)
+    errs = [np.max(np.abs(plant.step(x0, 0.7, 0.0, dt) - _chain_exact(x0, 0.7, dt)))
+            for dt in (0.2, 0.1, 0.05)]
+    assert errs[0] > 1e-10
+    r = np.array(errs[:-1]) / np.array(errs[1:])
+    np.testing.assert_allclose(r, 32.0, rtol=0.02)
+
+
+def _exact_linear(a, x0, u, dt, d=0.0):
+    """x' = (J + e_n a^T) x + e_n (u + d), u, d constant: augmented matrix exponential."""
+    n = len(a)
+    A = np.eye(n, k=1)
+    A[-1, :] += a
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[n - 1, n] = u + d
+    return (expm(M * dt) @ np.append(x0, 1.0))[:n]
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_rk4_general_a_matches_expm_and_scipy(n, seed):
+    from scipy.integrate import solve_ivp
+    rng = np.random.default_rng(seed + n)
+    a = rng.uniform(-2, 1, n)
+    x0 = rng.uniform(-1, 1, n)
+    u = 0.4
+    dt = 1e-3
+    plant = CanonicalPlant(a, substeps=4)
+    x1 = plant.step(x0, u, 0.0, dt)
+    np.testing.assert_allclose(x1, _exact_linear(a, x0, u, dt), rtol=1e-13, atol=1e-15)
+    # over a long horizon the sampled integration follows solve_ivp (DOP853)
+    x = x0.copy()
+    for k in range(1000):
+        x = plant.step(x, u, k * dt, dt)
+    sol = solve_ivp(lambda t, y: plant.rhs(t, y, u), (0, 1.0), x0, method="DOP853",
+                    rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(x, sol.y[:, -1], rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(x, _exact_linear(a, x0, u, 1.0), rtol=1e-10, atol=1e-12)
+
+
+def test_rk4_fourth_order_convergence_general_a(seed):
+    rng = np.random.default_rng(seed)
+    a = np.array([-4.0, 1.0, -2.0])
+    x0 = rng.uniform(-1, 1, 3)
+    exact = _exact_linear(a, x0, 1.0, 0.5)
+    errs = [np.max(np.abs(CanonicalPlant(a, substeps=s).step(x0, 1.0, 0.0, 0.5) - exact))
+            for s in (8, 16, 32)]
+    r = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all((r > 14.5) & (r < 17.5)), r
+
+
+def test_rhs_batch_and_disturbance_enters_last_equation(seed):
+    rng = np.random.default_rng(seed)
+    a = [0.5, -0.3]
+    plant = CanonicalPlant(a, disturbance=Disturbance("example3"))
+    x = rng.uniform(-1, 1, 2)
+    t = 0.7
+    dx = plant.rhs(t, x, 0.2)
+    F = 0.03 * x[0] + 0.01 * math.sin(x[1]) + 0.02 * math.sin(2 * t)
+    np.testing.assert_allclose(dx, [x[1], 0.5 * x[0] - 0.3 * x[1] + 0.2 + F], rtol=1e-15)
+    X = rng.uniform(-1, 1, (2, 4))
+    U = rng.uniform(-1, 1, 4)
+    DX = plant.rhs(t, X, U)
+    for j in range(4):
+        np.testing.assert_allclose(DX[:, j], plant.rhs(t, X[:, j], U[j]), rtol=1e-15)
+    Xs = plant.step(X, U, t, 1e-3)
+    for j in range(4):
+        np.testing.assert_allclose(Xs[:, j], plant.step(X[:, j], U[j], t, 1e-3), rtol=1e-14)
+
+
+def test_example3_disturbance_formula_and_bound(seed):
+    """F = 0.03 x1 + 0.01 sin(x2) + 0.02 sin(2t), and |F| <= dbar = 0.03 (|x1| + 1)
+    (Theorem 3's condition, errata 9: on |F|)."""
+    rng = np.random.default_rng(seed)
+    d = Disturbance("example3")
+    for _ in range(200):
+        x = rng.uniform(-10, 10, 2)
+        t = float(rng.uniform(0, 20))
+        F = d(t, x)
+        assert F == pytest.approx(0.03 * x[0] + 0.01 * np.sin(x[1]) + 0.02 * np.sin(2 * t),
+                                  rel=1e-15, abs=1e-18)
+        assert abs(F) <= 0.03 * (abs(x[0]) + 1.0)
+    with pytest.raises(ValueError, match="disturbance.type"):
+        Disturbance("example3", n=1)
+    with pytest.raises(ValueError, match="disturbance.type"):
+        Disturbance("gust")
+
+
+def test_sinusoids_deterministic_from_seed():
+    amps, freqs = [0.1, 0.05], [1.0, 7.0]
+    d1 = Disturbance("sinusoids", amps, freqs, phases=None, seed=42)
+    d2 = Disturbance("sinusoids", amps, freqs, phases=None, seed=42)
+    d3 = Disturbance("sinusoids", amps, freqs, phases=None, seed=43)
+    np.testing.assert_array_equal(d1.phases, d2.phases)
+    assert not np.allclose(d1.phases, d3.phases)
+    assert np.all((d1.phases >= 0) & (d1.phases < 2 * np.pi))
+    for t in (0.0, 0.3, 12.0):
+        expect = sum(A * math.sin(w * t + p) for A, w, p in zip(amps, freqs, d1.phases))
+        assert d1(t, None) == pytest.approx(expect, rel=1e-14, abs=1e-16)
+        assert d1(t, None) == d2(t, None)
+    fixed = Disturbance("sinusoids", [0.2], [3.0], phases=[0.5])
+    assert fixed(1.0, None) == pytest.approx(0.2 * math.sin(3.5))
+    with pytest.raises(ValueError, match="disturbance.amplitudes"):
+        Disturbance("sinusoids", [], [])
+    with pytest.raises(ValueError, match="disturbance.frequencies"):
+        Disturbance("sinusoids", [0.1, 0.2], [1.0])
+    with pytest.raises(ValueError, match="disturbance.phases"):
+        Disturbance("sinusoids", [0.1], [1.0], phases=[0.1, 0.2])
+
+
+def test_gaussian_noise_deterministic_per_seed_and_sample():
+    n1 = MeasurementNoise("gaussian", std=0.5, seed=7)
+    n2 = MeasurementNoise("gaussian", std=0.5, seed=7)
+    n3 = MeasurementNoise("gaussian", std=0.5, seed=8)
+    ks = list(range(2000))
+    forward = [n1.at(k, 0.0) for k in ks]
+    backward = [n2.at(k, 123.0) for k in reversed(ks)][::-1]   # call order and t do not matter
+    assert forward == backward
+    assert forward != [n3.at(k, 0.0) for k in ks]
+    assert len(set(forward[:100])) == 100
+    v = np.array(forward)
+    assert abs(v.mean()) < 4 * 0.5 / math.sqrt(v.size)
+    assert v.std() == pytest.approx(0.5, rel=0.08)
+    unit = MeasurementNoise("gaussian", std=1.0, seed=7)
+    assert unit.at(5, 0.0) * 0.5 == pytest.approx(n1.at(5, 0.0), rel=1e-15)
+    with pytest.raises(ValueError, match="gaussian"):
+        n1.continuous(0.0)
+    with pytest.raises(ValueError, match="noise.std"):
+        MeasurementNoise("gaussian", std=-1.0)
+    with pytest.raises(ValueError, match="noise.seed"):
+        MeasurementNoise("gaussian", std=1.0, seed=-1)
+
+
+def test_sine_noise_and_output():
+    noise = MeasurementNoise("sine", amplitude=0.001, frequency=3.0)
+    plant = CanonicalPlant([0.0, 0.0], c=[1.0, 0.5], noise=noise)
+    x = np.array([2.0, -1.0])
+    assert plant.output(x, 4, 0.25) == pytest.approx(2.0 - 0.5 + 0.001 * math.sin(0.75))
+    assert noise.continuous(0.25) == pytest.approx(0.001 * math.sin(0.75))
+    assert MeasurementNoise().at(3, 1.0) == 0.0
+
+
+def test_plant_parameter_rules():
+    with pytest.raises(ValueError, match="system.c"):
+        CanonicalPlant([0.0, 0.0], c=[1.0])
+    with pytest.raises(ValueError, match="system.c"):
+        CanonicalPlant([0.0, 0.0], c=[0.0, 0.0])
+    with pytest.raises(ValueError, match="system.a"):
+        CanonicalPlant([])
+    with pytest.raises(ValueError, match="plant.substeps"):
+        CanonicalPlant([0.0], substeps=0)
+    assert list(CanonicalPlant([0.0, 0.0, 0.0]).c) == [1.0, 0.0, 0.0]

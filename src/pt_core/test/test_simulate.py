@@ -1,0 +1,155 @@
+"""The simulators (sampled-data loop, continuous reference, batch) and the metrics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pt_core.config import build_controller, build_plant
+from pt_core.metrics import compute_metrics
+from pt_core.schedule import PHASE_POST, PHASE_PRESCRIBED
+from pt_core.simulate import (Trajectory, last_sample_before, sample_time, simulate_batch,
+                              simulate_continuous, simulate_sampled)
+
+EX1 = {"law": "ntv", "tp": 1.0, "ntv.k": 6.0, "guard.freeze_before": 0.01}
+
+
+def test_sampled_loop_is_zoh_with_the_plant_step(make_cfg):
+    """Replaying the recorded controls through the plant reproduces the states exactly, and
+    u_k is the law evaluated at (t_k, x_k)."""
+    cfg = make_cfg(3, [-1.0, 0.0, 1.0], EX1, rate_hz=200.0, duration=1.5,
+                   plant={"disturbance.type": "sinusoids", "disturbance.amplitudes": [0.1],
+                          "disturbance.frequencies": [2.0], "disturbance.phases": [0.3]})
+    tr = simulate_sampled(cfg)
+    assert tr.t.size == 301 and tr.x.shape == (301, 3)
+    assert all(tr.t[k] == sample_time(k, 200.0) == k / 200.0 for k in range(301))
+    plant, x0 = build_plant(cfg.plant)
+    law = build_controller(cfg.controller)
+    x = x0
+    for k in range(300):
+        assert np.array_equal(tr.x[k], x)
+        out = law.compute(tr.t[k], tuple(x))
+        assert tr.u[k] == out.u and tr.phase[k] == out.phase and tr.mu[k] == out.mu
+        x = plant.step(x, tr.u[k], tr.t[k], 1 / 200.0)
+    assert np.array_equal(tr.x[300], x)
+    np.testing.assert_array_equal(tr.y, tr.x[:, 0])
+    assert set(tr.phase[tr.t < 1.0]) == {PHASE_PRESCRIBED}
+    assert set(tr.phase[tr.t >= 1.0]) == {PHASE_POST}
+    assert tr.xhat is None
+
+
+def test_sampled_loop_is_deterministic_with_noise(make_cfg):
+    cfg = make_cfg(2, [1.0, 0.0], {"law": "ntv", "tp": 1.0, "ntv.k": 4.0}, duration=0.2,
+                   plant={"noise.type": "gaussian", "noise.std": 0.01, "noise.seed": 5})
+    a, b = simulate_sampled(cfg), simulate_sampled(cfg)
+    np.testing.assert_array_equal(a.y, b.y)
+    np.testing.assert_array_equal(a.x, b.x)
+    assert not np.array_equal(a.y, a.x[:, 0])  # the noise is in y, not in the state feedback
+
+
+def test_duration_override_and_last_sample(make_cfg):
+    cfg = make_cfg(2, [1.0, 0.0], {"law": "ntv", "tp": 1.0, "ntv.k": 4.0}, duration=5.0)
+    tr = simulate_sampled(cfg, duration=0.05)
+    assert tr.t[-1] == pytest.approx(0.05) and tr.t.size == 51
+    assert last_sample_before(np.array([0.0, 0.5, 1.0, 1.5]), 1.0) == 1
+    assert last_sample_before(np.array([2.0, 3.0]), 1.0) == 0
+
+
+@pytest.mark.parametrize("law", [EX1, {"law": "smc", "tp": 1.0, "smc.k": 4.0,
+                                       "smc.dbar": [0.03, 0.03, 0.0, 0.0]},
+                                 {"law": "song2017", "tp": 1.0, "guard.freeze_before": 0.2},
+                                 {"law": "linear", "linear.k": 0.5}])
+def test_batch_equals_single_runs(law, make_cfg, seed):
+    rng = np.random.default_rng(seed)
+    X0 = rng.uniform(-1, 1, (3, 4))
+    plant = {"disturbance.type": "sinusoids", "disturbance.amplitudes": [0.02],
+             "disturbance.frequencies": [3.0], "disturbance.phases": [0.0]}
+    cfg = make_cfg(3, X0[:, 0], law, rate_hz=500.0, duration=1.2, plant=plant)
+    t, xb, ub = simulate_batch(cfg, X0, record_every=10)
+    assert t.size == 61 and xb.shape == (61, 3, 4) and ub.shape == (61, 4)
+    np.testing.assert_allclose(t, np.arange(61) * 10 / 500.0)
+    for j in range(4):
+        c = make_cfg(3, X0[:, j], law, rate_hz=500.0, duration=1.2, plant=plant)
+        tr = simulate_sampled(c)
+        np.testing.assert_allclose(xb[:, :, j], tr.x[::10], rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(ub[:, j], tr.u[::10], rtol=1e-10, atol=1e-11)
+
+
+def test_batch_rejects_output_feedback(require_observer, example_path):
+    from pt_core.config import ClosedLoopConfig
+    cfg = ClosedLoopConfig.from_file(example_path("example2_output_feedback"))
+    with pytest.raises(ValueError, match="feedback"):
+        simulate_batch(cfg, np.zeros((2, 3)))
+
+
+def test_continuous_reference_samples_and_switch(make_cfg):
+    cfg = make_cfg(2, [1.0, -1.0], {"law": "ntv", "tp": 1.0, "ntv.k": 4.0,
+                                    "guard.switch_before": 0.1, "ntv.k_post": 2.0})
+    te = np.linspace(0, 1.5, 16)
+    tr = simulate_continuous(cfg, 1.5, t_eval=te)
+    np.testing.assert_allclose(tr.t, te)
+    assert np.all(tr.phase[tr.t < 0.9] == PHASE_PRESCRIBED)
+    assert np.all(tr.phase[tr.t >= 0.9 + 1e-12] == PHASE_POST)
+    # the r = 0 law after the switch: the state keeps decaying
+    assert np.linalg.norm(tr.x[-1]) < np.linalg.norm(tr.x[9])
+    dense = simulate_continuous(cfg, 0.5)
+    assert dense.t[0] == 0.0 and dense.t[-1] == pytest.approx(0.5)
+    # the continuous u is the law at the solution
+    law = build_controller(cfg.controller)
+    for ti, xi, ui in zip(tr.t, tr.x, tr.u):
+        assert ui == law.compute(ti, tuple(xi)).u
+
+
+def _traj(t, x, u, xhat=None):
+    t = np.asarray(t, float)
+    x = np.asarray(x, float)
+    return Trajectory(t, x, np.asarray(u, float), x[:, 0], xhat)
+
+
+def test_metrics_definitions():
+    t = np.arange(0.0, 1.01, 0.1)               # 11 samples, dt = 0.1
+    norm = np.array([1, 0.5, 0.2, 2e-3, 5e-4, 2e-3, 1e-4, 1e-4, 1e-5, 1e-6, 1e-7])
+    x = np.column_stack([norm, np.zeros_like(norm)])
+    u = np.array([-3.0, 2.0, 1.0, 0.5, 0.1, 0.1, 0.0, 0.0, 0.7, 9.0, -10.0])
+    m = compute_metrics(_traj(t, x, u), tp=0.85)
+    i_tp = 8                                     # last t < 0.85 is t = 0.8
+    assert m["norm_x_at_tp"] == pytest.approx(norm[i_tp])
+    assert m["t_last_sample_before_tp"] == pytest.approx(0.8)
+    assert m["max_abs_u"] == 3.0 and m["max_abs_u_all"] == 10.0
+    # u_k held on [t_k, min(t_{k+1}, tp))
+    hold = np.array([0.1] * 8 + [0.05])
+    assert m["int_u2"] == pytest.approx(float(np.sum(u[:9] ** 2 * hold)))
+    assert m["settle_time_1e-3"] == pytest.approx(0.6)    # below 1e-3 from t = 0.6 on
+    assert m["final_norm_x"] == pytest.approx(1e-7) and m["finite"] is True
+    assert m["samples"] == 11 and m["tp"] == 0.85
+    never = compute_metrics(_traj(t, x[::-1], u), tp=None)
+    assert never["settle_time_1e-3"] is None
+    always = compute_metrics(_traj(t, 1e-4 * np.ones_like(x), u), tp=None)
+    assert always["settle_time_1e-3"] == 0.0
+    # tp = None: "before tp" is the whole run (all but the end time)
+    assert never["max_abs_u"] == 9.0
+    xn = x.copy()
+    xn[3, 1] = np.nan
+    assert compute_metrics(_traj(t, xn, u), tp=0.85)["finite"] is False
+
+
+def test_metrics_with_estimate():
+    t = np.arange(0.0, 1.01, 0.25)
+    x = np.ones((5, 2))
+    xhat = x - np.array([[1.0, 0], [0.5, 0], [0.1, 0], [0.01, 0], [0.0, 0]])
+    m = compute_metrics(_traj(t, x, np.zeros(5), xhat), tp=1.0, T=0.6)
+    assert m["est_error_at_T"] == pytest.approx(0.1) and m["final_est_error"] == 0.0
+    assert m["T"] == 0.6
+
+
+def test_metrics_of_a_real_run_agree_with_the_trajectory(make_cfg):
+    cfg = make_cfg(3, [-1.0, 0.0, 1.0], EX1, duration=1.5)
+    tr = simulate_sampled(cfg)
+    m = compute_metrics(tr, 1.0)
+    nx = np.linalg.norm(tr.x, axis=1)
+    pre = tr.t < 1.0
+    assert m["norm_x_at_tp"] == nx[pre][-1] and m["max_abs_u"] == np.max(np.abs(tr.u[pre]))
+    assert m["int_u2"] == pytest.approx(np.sum(tr.u[pre] ** 2) * 1e-3, rel=1e-12)
+    assert math.isfinite(m["int_u2"]) and m["finite"]
