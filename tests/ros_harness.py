@@ -112,13 +112,16 @@ class RosTestEnv:
                 if p.poll() is not None and p.returncode not in (0, None):
                     raise AssertionError(f"{p.args[0]} exited with {p.returncode}:\n"
                                          f"{self.log(p)[-3000:]}")
-            self._spin_burst()
+            self._spin_burst(cond)
 
-    def _spin_burst(self, budget_s: float = 0.05) -> None:
-        """Run ready callbacks back to back for up to ``budget_s`` (keeps up at ~kHz)."""
+    def _spin_burst(self, cond: Callable[[], bool] | None = None,
+                    budget_s: float = 0.05) -> None:
+        """Run ready callbacks back to back for up to ``budget_s``, or until ``cond()``."""
         end = time.monotonic() + budget_s
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.01)
+            if cond is not None and cond():
+                return
 
     def call_trigger(self, service: str, timeout: float = 20.0) -> str:
         """Call a std_srvs/Trigger service (e.g. ``/plant/reset``) and return its message."""
@@ -220,3 +223,98 @@ def wait_exit(env: RosTestEnv, p: subprocess.Popen, timeout: float, what: str) -
                                  f"{env.log(p)[-3000:]}")
         env.executor.spin_once(timeout_sec=0.05)
     return p.returncode
+
+
+# -- helpers of the fault and bad-input tests (tests/test_faults.py, tests/test_bad_input.py) --
+
+def collect_qos(env: RosTestEnv, topic: str, msg_type=Float64MultiArray,
+                reliability: str = "reliable", depth: int = 1000) -> "_Box":
+    """Like :meth:`RosTestEnv.collect` with a chosen reliability (``best_effort`` matches a
+    best-effort publisher, which a reliable subscription does not)."""
+    from pt_ros_common.qos import data_qos
+    from rclpy.qos import QoSProfile
+    q = data_qos(reliability)
+    qos = QoSProfile(history=q.history, depth=depth, reliability=q.reliability,
+                     durability=q.durability)
+    box = _Box(msg_type)
+    box.sub = env.node.create_subscription(msg_type, topic, box.append, qos, raw=True)
+    return box
+
+
+def spin_for(env: RosTestEnv, seconds: float) -> None:
+    """Spin the probe for ``seconds`` of wall time (failing early if a node dies)."""
+    end = time.monotonic() + seconds
+    env.spin_until(lambda: time.monotonic() > end, seconds + 30.0, f"{seconds} s to pass")
+
+
+def kill_process(env: RosTestEnv, p: subprocess.Popen, sig: int = signal.SIGKILL,
+                 timeout: float = 10.0) -> int:
+    """Send ``sig`` (default SIGKILL, ``kill -9``) to one started process by PID, wait for it
+    and forget it (so that its exit code does not fail :meth:`RosTestEnv.spin_until`)."""
+    if p.poll() is None:
+        os.kill(p.pid, sig)
+        p.wait(timeout)
+    env.procs.remove(p)
+    return p.returncode
+
+
+def send_signal(p: subprocess.Popen, sig: int) -> None:
+    """Send ``sig`` (e.g. SIGSTOP / SIGCONT) to one started process by PID, without waiting."""
+    if p.poll() is None:
+        os.kill(p.pid, sig)
+
+
+def alive(env: RosTestEnv) -> list[str]:
+    """Names of the started processes that are still running."""
+    return [Path(p.args[0]).name for p in env.procs if p.poll() is None]
+
+
+def diagnostics_of(box: Sequence, node: str) -> list[tuple[int, str, dict[str, str]]]:
+    """``(level, message, {key: value})`` of every /diagnostics status of pt_control node
+    ``node`` (fully qualified name, e.g. ``/controller``) in a collected box, in order."""
+    name = f"pt_control: {node}"
+    out = []
+    for arr in box:
+        for st in arr.status:
+            if st.name == name:
+                level = st.level if isinstance(st.level, int) else ord(st.level)
+                out.append((level, st.message, {kv.key: kv.value for kv in st.values}))
+    return out
+
+
+def wait_diagnostics(env: RosTestEnv, box: Sequence, node: str,
+                     cond: Callable[[int, str, dict[str, str]], bool], timeout: float,
+                     what: str) -> tuple[int, str, dict[str, str]]:
+    """Spin until a /diagnostics status of ``node`` satisfies ``cond``; return it."""
+    seen = [0]
+    hit: list = []
+
+    def check() -> bool:
+        statuses = diagnostics_of(box, node)
+        for d in statuses[seen[0]:]:
+            if cond(*d):
+                hit.append(d)
+                return True
+        seen[0] = len(statuses)
+        return False
+
+    env.spin_until(check, timeout, what)
+    return hit[0]
+
+
+def well_formed(msgs: Sequence, labels: Sequence[str], rate_hz: Optional[float] = None
+                ) -> list[Float64MultiArray]:
+    """The messages of a collected box that follow the wire convention (and, with
+    ``rate_hz``, carry a sample time k / rate_hz): what a node's own publisher sent, without
+    the malformed or off-sample messages a test injected on the same topic."""
+    from pt_ros_common.messages import MalformedMessage, parse_array
+    out = []
+    for m in msgs:
+        try:
+            t, _ = parse_array(m, labels)
+        except MalformedMessage:
+            continue
+        if rate_hz is not None and round(t * rate_hz) / rate_hz != t:
+            continue
+        out.append(m)
+    return out
