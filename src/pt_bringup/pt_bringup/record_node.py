@@ -51,7 +51,8 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, Executor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -315,7 +316,7 @@ class _StopFlag:
         self.signal = signum
 
 
-def _spin(node: RecordNode, executor: SingleThreadedExecutor, stop: _StopFlag,
+def _spin(node: RecordNode, executor: Executor, stop: _StopFlag,
           duration: float) -> None:
     deadline = time.monotonic() + duration if duration > 0 else None
     while stop.signal is None and rclpy.ok(context=node.context):
@@ -324,7 +325,7 @@ def _spin(node: RecordNode, executor: SingleThreadedExecutor, stop: _StopFlag,
         executor.spin_once(timeout_sec=0.05)
 
 
-def _drain(node: RecordNode, executor: SingleThreadedExecutor, max_s: float = 0.5) -> None:
+def _drain(node: RecordNode, executor: Executor, max_s: float = 0.5) -> None:
     """Run callbacks still queued when the recording stops."""
     end = time.monotonic() + max_s
     idle = 0
@@ -354,7 +355,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         writer.open()
         node.start(writer)
-        executor = SingleThreadedExecutor(context=node.context)
+        # The C++ events executor: with SingleThreadedExecutor's per-callback cost the
+        # recorder fell behind a 500 Hz lockstep loop (6 topics) on a loaded machine and lost
+        # samples from its readers' queues.
+        executor = EventsExecutor(context=node.context)
         executor.add_node(node)
         try:
             _spin(node, executor, stop, node.duration)
