@@ -23,7 +23,9 @@ observer:
     xhat0: [0.0, 0.0]
     after_T: constant_gains
     output_hold: linear
-    guard.freeze_before: 0.01
+    # 0.05 s: near T the gains (~ 1/(T-t)^2) amplify the output's interpolation error
+    # between samples; measured ||x(tp-)||: 0.01 s -> 6.0e-6, 0.02 s -> 3.2e-7, 0.05 s -> 2.6e-7
+    guard.freeze_before: 0.05
 controller:
   ros__parameters:
     law: ntv

@@ -583,10 +583,19 @@ class PrescribedTimeObserver:
         xi = self._xi
         n = self.n
         f = self._rhs_list
+        # A sub-step that starts before the switch to the after-T gains keeps the
+        # prescribed-time gains in all its RK4 stages (the switch happens on a step
+        # boundary): mixing both gain sets within one step put a 1e-5 spike into the
+        # Example 2 estimation error at T.
+        t_sw = min(self.t_switch, self.T)
+        last_pre = math.nextafter(t_sw, -math.inf)
         for k in range(N):
             ta = t0 + k * h
             tm = ta + 0.5 * h
             tb = t0 + dt if k == N - 1 else t0 + (k + 1) * h
+            if ta < t_sw:
+                tm = min(tm, last_pre)
+                tb = min(tb, last_pre)
             ya = y0 + dy * (k / N)
             ym = y0 + dy * ((k + 0.5) / N)
             yb = y0 + dy * ((k + 1) / N)

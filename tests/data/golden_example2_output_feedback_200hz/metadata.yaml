@@ -8,20 +8,20 @@ rosbag2_bagfile_information:
     golden_tool: tools/make_golden_bags.py
     recorder: pt_bringup.record_node
   duration:
-    nanoseconds: 3421537605
+    nanoseconds: 2948428111
   files:
   - duration:
-      nanoseconds: 3421537605
+      nanoseconds: 2948428111
     message_count: 3603
     path: golden_example2_output_feedback_200hz.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797148453203013363
+      nanoseconds_since_epoch: 1797149054289238292
   message_count: 3603
   relative_file_paths:
   - golden_example2_output_feedback_200hz.mcap
   ros_distro: jazzy
   starting_time:
-    nanoseconds_since_epoch: 1797148453203013363
+    nanoseconds_since_epoch: 1797149054289238292
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 1201
