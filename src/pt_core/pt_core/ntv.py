@@ -103,6 +103,7 @@ class NTVStateFeedback:
         self._pre = chain_function(self.n, self.r)
         self._post = chain_function(self.n, 0)
         self._a_arr = np.asarray(self.a)
+        self._has_a = any(v != 0.0 for v in self.a)
 
     def _ax(self, x: Sequence[float]) -> float:
         s = 0.0
@@ -120,9 +121,22 @@ class NTVStateFeedback:
         return PHASE_POST, 0.0, self._post.scalar(0.0, x, self.k_post, self.h_a, self.h_b)
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
-        """u = -a.x - phi_n at time t (eq. 9), with the phase switch and guard."""
-        phase, mu, (_, phi, _) = self.law_parts(t, x)
-        u_raw = -self._ax(x) - phi[-1]
+        """u = -a.x - phi_n at time t (eq. 9), with the phase switch and guard.
+
+        The hot path of the controller node (about 2 us at n = 2, 3): the same
+        branches as :meth:`law_parts`, written out.
+        """
+        sched = self.schedule
+        if sched is None:
+            phase, mu = PHASE_ASYMPTOTIC, 0.0
+            phi_n = self._pre.scalar(0.0, x, self.k, self.h_a, self.h_b)[1][-1]
+        elif t < sched.switch_time:
+            phase, mu = PHASE_PRESCRIBED, sched.mu(t)
+            phi_n = self._pre.scalar(mu, x, self.k, self.h_a, self.h_b)[1][-1]
+        else:
+            phase, mu = PHASE_POST, 0.0
+            phi_n = self._post.scalar(0.0, x, self.k_post, self.h_a, self.h_b)[1][-1]
+        u_raw = -phi_n - self._ax(x) if self._has_a else -phi_n
         return ControlOutput(saturate(u_raw, self.u_max), phase, mu, u_raw)
 
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
