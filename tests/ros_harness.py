@@ -152,9 +152,9 @@ class RosTestEnv:
         up with a kHz loop; the box has the subscription as attribute ``sub``.
         """
         from pt_ros_common.qos import DATA_QOS
-        from rclpy.qos import QoSProfile
+        from rclpy.qos import HistoryPolicy, QoSProfile
         box = _Box(msg_type)
-        qos = QoSProfile(history=DATA_QOS.history, depth=depth,
+        qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=depth,
                          reliability=DATA_QOS.reliability, durability=DATA_QOS.durability)
         box.sub = self.node.create_subscription(msg_type, topic, box.append, qos, raw=True)
         return box
@@ -318,3 +318,17 @@ def well_formed(msgs: Sequence, labels: Sequence[str], rate_hz: Optional[float] 
             continue
         out.append(m)
     return out
+
+
+def call_trigger_retry(env: RosTestEnv, service: str, attempts: int = 3,
+                       timeout: float = 10.0) -> str:
+    """:meth:`RosTestEnv.call_trigger` with a fresh client per attempt: after a ``kill -9``
+    the dead server lingers in the DDS graph until its lease expires, and a request sent
+    while the restarted server is still being discovered can go unanswered."""
+    for i in range(attempts):
+        try:
+            return env.call_trigger(service, timeout)
+        except AssertionError:
+            if i == attempts - 1:
+                raise
+    raise AssertionError("unreachable")

@@ -40,14 +40,27 @@ def _by_time(msgs: list) -> tuple[np.ndarray, np.ndarray]:
     return t, np.array([seen[k] for k in t])
 
 
+def _matches(msgs: list, ref_t: np.ndarray, ref_v: np.ndarray, what: str):
+    """Received samples equal pt_core's at the same sample times (to 1e-12 relative).
+
+    The probe is a passive extra subscriber: on a loaded machine it may miss a few samples
+    that the loop itself did get (the loop cannot advance without them), so it needs 99.5%
+    of them; every sample it did receive must equal the simulation.
+    """
+    t, v = _by_time(msgs)
+    idx = np.searchsorted(ref_t, t)
+    assert np.all(idx < ref_t.size) and np.array_equal(ref_t[idx], t), f"{what}: foreign times"
+    assert t.size >= 0.995 * ref_t.size, f"{what}: only {t.size} of {ref_t.size} samples seen"
+    want = ref_v[idx].reshape(v.shape)
+    np.testing.assert_allclose(v, want, rtol=1e-12, atol=1e-300, err_msg=what)
+    return t, v
+
+
 def test_example1_lockstep_matches_pt_core(ros):
     params, state, control, _ = _run_lockstep(ros, "example1_ntv")
-    t, x = _by_time(state)
-    tu, u = _by_time(control)
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    assert np.array_equal(t, ref.t) and np.array_equal(tu, ref.t)
-    np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
-    np.testing.assert_allclose(x, ref.x, rtol=1e-12, atol=1e-300)
+    t, x = _matches(state, ref.t, ref.x, "state")
+    _, u = _matches(control, ref.t, ref.u, "control")
     i = np.nonzero(t < 6.0)[0][-1]
     assert np.linalg.norm(x[i]) < 1e-6
     assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 2.0
@@ -56,15 +69,12 @@ def test_example1_lockstep_matches_pt_core(ros):
 def test_example2_output_feedback_three_processes(ros):
     params, state, control, estimate = _run_lockstep(ros, "example2_output_feedback",
                                                      with_observer=True)
-    t, x = _by_time(state)
-    _, u = _by_time(control)
-    te, xhat = _by_time(estimate)
-    assert np.array_equal(t, te)
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
-    np.testing.assert_allclose(xhat, ref.xhat, rtol=1e-12, atol=1e-300)
-    err = np.linalg.norm(x - xhat, axis=1)
-    i_T = np.nonzero(t < 4.0)[0][-1]
+    t, x = _matches(state, ref.t, ref.x, "state")
+    _, u = _matches(control, ref.t, ref.u, "control")
+    _matches(estimate, ref.t, ref.xhat, "state_estimate")
+    err = np.linalg.norm(ref.x - ref.xhat, axis=1)   # equal to the received samples
+    i_T = np.nonzero(ref.t < 4.0)[0][-1]
     i_tp = np.nonzero(t < 6.0)[0][-1]
     assert err[0] > 1.0                       # xhat0 = 0, x0 = [4, -3]
     assert err[i_T] < 1e-4                    # estimate error ~0 by T
@@ -76,11 +86,11 @@ def test_example2_output_feedback_three_processes(ros):
 def test_example2_with_noise_stays_bounded(ros):
     params, state, control, estimate = _run_lockstep(ros, "example2_output_feedback_noise",
                                                      with_observer=True)
-    t, x = _by_time(state)
-    _, u = _by_time(control)
-    _, xhat = _by_time(estimate)
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
+    t, x = _matches(state, ref.t, ref.x, "state")
+    _, u = _matches(control, ref.t, ref.u, "control")
+    _matches(estimate, ref.t, ref.xhat, "state_estimate")
+    xhat = ref.xhat[np.searchsorted(ref.t, t)]
     after = t >= 6.0
     # 0.001 sin(3t) on y: state and estimate stay in a small neighbourhood after tp
     assert np.max(np.linalg.norm(x[after], axis=1)) < 0.05
@@ -90,15 +100,13 @@ def test_example2_with_noise_stays_bounded(ros):
 
 def test_example3_sliding_mode_holds_origin_under_disturbance(ros):
     params, state, control, _ = _run_lockstep(ros, "example3_smc_tp2")
-    t, x = _by_time(state)
-    _, u = _by_time(control)
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
+    t, x = _matches(state, ref.t, ref.x, "state")
+    tu, u = _matches(control, ref.t, ref.u, "control")
     norm = np.linalg.norm(x, axis=1)
     assert norm[0] > 1.0
-    after = t >= 2.0
-    assert np.max(norm[after]) < 1e-3          # at the origin after tp and kept there
-    assert np.max(np.abs(u[after])) > 1e-3     # ... by a nonzero control: F persists
+    assert np.max(norm[t >= 2.0]) < 1e-3          # at the origin after tp and kept there
+    assert np.max(np.abs(u[tu >= 2.0])) > 1e-3    # ... by a nonzero control: F persists
     assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 5.0
 
 
