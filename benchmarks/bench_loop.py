@@ -8,8 +8,9 @@ processes (the middleware's limit here), the state-feedback lockstep loop
 -> observer -> controller -> plant, Example 2), each with the
 SingleThreadedExecutor and the EventsExecutor, reliable QoS.  Also: real-time
 mode at 500 Hz and 1 kHz (plant timer jitter and missed periods from its
-/diagnostics, CPU per node) and resident memory of each node process against
-a bare rclpy node.  Needs the workspace built (make build).
+/diagnostics, CPU per node), record_node throughput (two topics at 1-4 kHz
+each, messages lost), and resident memory of each node process against a
+bare rclpy node.  Needs the workspace built (make build).
 """
 
 from __future__ import annotations
@@ -189,6 +190,38 @@ def realtime(rate: float, seconds: float) -> dict:
             w.close()
 
 
+def recorder(rate: float, seconds: float) -> dict:
+    """record_node against a publisher of two topics at ``rate`` samples/s each."""
+    count = int(rate * seconds)
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        w = World(tmp)
+        try:
+            bag = tmp / "bag"
+            rec = w.start([_exe("pt_bringup", "record_node"), "--out", str(bag),
+                           "--topics", "state", "control"], "rec")
+            rss0 = None
+            time.sleep(1.0)
+            pub = subprocess.run(
+                [sys.executable, str(ROOT / "src/pt_bringup/test/_publisher.py"),
+                 "--topic", "state:3", "--topic", "control:1", "--rate", str(rate),
+                 "--count", str(count), "--wait-subs", "1"],
+                env=w.env, capture_output=True, text=True, timeout=seconds * 4 + 60)
+            rss0 = _rss_mb(rec.pid)
+            time.sleep(1.0)
+            os.killpg(rec.pid, signal.SIGINT)
+            rec.wait(30)
+            sys.path.insert(0, str(ROOT / "src" / "pt_bringup"))
+            from pt_bringup.bag_io import bag_topics
+            got = {k.lstrip("/"): v[1] for k, v in bag_topics(bag).items()}
+            sent = json.loads(pub.stdout.strip().splitlines()[-1]).get("sent", {})
+            return {"rate_per_topic": rate, "sent": sent, "recorded": got,
+                    "lost": sum(int(v) for v in sent.values()) - sum(got.values()),
+                    "recorder_rss_mb_end": rss0}
+        finally:
+            w.close()
+
+
 def bare_node_rss() -> float:
     code = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('bare'); "
             "import sys; print('ready', flush=True); time.sleep(30)")
@@ -223,6 +256,8 @@ def main(argv=None) -> int:
         out[key]["ratio_to_pingpong"] = out[key]["steps_per_s"] / base
     for rate in ([500.0] if a.quick else [500.0, 1000.0]):
         out[f"realtime_{int(rate)}hz"] = realtime(rate, sec if a.quick else max(sec, 30.0))
+    for rate in ([1000.0] if a.quick else [1000.0, 2000.0, 4000.0]):
+        out[f"recorder_{int(rate)}hz_x2_topics"] = recorder(rate, 2.0 if a.quick else 5.0)
     out["bare_rclpy_node_rss_mb"] = bare_node_rss()
     if a.json:
         print(json.dumps(out, indent=2))
