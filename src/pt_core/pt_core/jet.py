@@ -174,7 +174,7 @@ def chain_source(n: int, r: int, linear: bool = False) -> str:
     em = _Emitter()
     jb = _JetBuilder(em)
     xs = ", ".join(f"x{i}" for i in range(1, n + 1))
-    header = [f"def chain(mu, x, k, ha, hb):",
+    header = ["def chain(mu, x, k, ha, hb):",
               f"    {xs}{',' if n == 1 else ''} = x",
               "    bma = hb - ha",
               "    ab = ha*hb"]

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any, Mapping
 
 import yaml
 
@@ -362,8 +362,6 @@ def spec_of(node: str, name: str) -> ParamSpec:
             return s
     raise KeyError(f"{node}: no parameter {name!r}")
 
-
-Builder = Callable[[Mapping[str, Any]], Any]
 
 
 def markdown_tables() -> str:
