@@ -122,9 +122,12 @@ class ControllerNode(Node):
             self.health.drop(f"{self.topic}:law_error", repr(exc))
             return
         u = out.u
-        if not math.isfinite(u):
-            self.health.event("non_finite_u", f"law returned {u} at t = {t}; publishing 0")
+        if not (math.isfinite(u) and math.isfinite(out.u_raw) and math.isfinite(out.mu)):
+            # the law overflowed (a huge but finite input): publish 0 and never NaN/Inf
+            self.health.event("non_finite_u", f"law returned u = {u}, u_raw = {out.u_raw} at "
+                                              f"t = {t}; publishing 0")
             u = 0.0
+            out = out._replace(u=0.0, u_raw=0.0, mu=out.mu if math.isfinite(out.mu) else 0.0)
         if out.saturated:
             self.health.event("saturated", f"|u_raw| = {abs(out.u_raw):.6g} > u_max")
         self.last_t = t

@@ -33,7 +33,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .control import ControlOutput, check_u_max, saturate
+from .control import ControlOutput, check_state_length, check_u_max, saturate
 from .jet import chain_function
 from .schedule import PHASE_ASYMPTOTIC, PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
 from .validation import require_choice, require_int_range, require_positive, require_vector
@@ -72,12 +72,15 @@ class LinearStateFeedback:
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
         """u = -K x."""
+        check_state_length(x, self.n)
         u_raw = -sum(ki * xi for ki, xi in zip(self.K, x))
         return ControlOutput(saturate(u_raw, self.u_max), PHASE_ASYMPTOTIC, 0.0, u_raw)
 
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states of shape (n, N)."""
-        u = -(np.asarray(self.K) @ np.asarray(x, dtype=float))
+        x = np.asarray(x, dtype=float)
+        check_state_length(x, self.n)
+        u = -(np.asarray(self.K) @ x)
         return np.clip(u, -self.u_max, self.u_max) if self.u_max > 0 else u
 
 
@@ -119,7 +122,9 @@ class Song2017:
 
     def _raw(self, t: float, x: np.ndarray):
         n, m, tp = self.n, self.m, self.schedule.tp
-        mu = self.schedule.mu(t)            # 1/(tp - t), guarded
+        # the law is defined from t = 0 on: an earlier (or -inf) time would give v = 0 and
+        # v ** -m = ZeroDivisionError / OverflowError
+        mu = self.schedule.mu(t if t > 0.0 else 0.0)   # 1/(tp - t), guarded
         v = tp * mu
         mu0 = v ** m
         d = [mu0 * self._rising[j] * mu ** j for j in range(n + 1)]   # mu0^(j)
@@ -131,6 +136,7 @@ class Song2017:
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
         """u of Song et al. before the switch time, 0 after."""
+        check_state_length(x, self.n)
         if self.schedule.phase(t) == PHASE_PRESCRIBED:
             u_raw, mu = self._raw(t, [float(v) for v in x])
             return ControlOutput(saturate(u_raw, self.u_max), PHASE_PRESCRIBED, mu, u_raw)
@@ -139,6 +145,7 @@ class Song2017:
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states of shape (n, N)."""
         x = np.asarray(x, dtype=float)
+        check_state_length(x, self.n)
         if self.schedule.phase(t) != PHASE_PRESCRIBED:
             return np.zeros(x.shape[1:])
         u, _ = self._raw(t, x)

@@ -8,7 +8,7 @@ import numpy as np
 
 from .validation import require_finite
 
-__all__ = ["ControlOutput", "Controller", "saturate", "check_u_max"]
+__all__ = ["ControlOutput", "Controller", "saturate", "check_u_max", "check_state_length"]
 
 
 class ControlOutput(NamedTuple):
@@ -63,3 +63,14 @@ def check_u_max(u_max: float) -> float:
     """Validate the actuator limit ``u_max`` (finite; <= 0 disables it)."""
     v = require_finite("u_max", u_max)
     return v if v > 0.0 else 0.0
+
+
+def check_state_length(x, n: int) -> None:
+    """Raise ``ValueError`` unless the state (or a batch of shape (n, N)) has n entries.
+
+    Some laws index x or zip it with their gains, so a wrong length would otherwise give an
+    ``IndexError`` or, worse, a silently truncated sum.
+    """
+    m = len(x)
+    if m != n:
+        raise ValueError(f"x: must have length {n} (order n), got {m}")

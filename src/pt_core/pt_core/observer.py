@@ -399,7 +399,7 @@ class PrescribedTimeObserver:
                  substeps: int = 1) -> None:
         M, Bxi, Dxi = observer_canonical_form(a, c)
         n = M.shape[0]
-        T_v, m0_v, r_v = _check_gain_params(n, T, m0, r)
+        T_v, m0_v, r_v = _check_gain_params(n, require_positive(_NAME_T, T), m0, r)
         xhat0_v = require_vector(_NAME_XHAT0, xhat0, length=n)
         self.after_T: str = require_choice(_NAME_AFTER, after_T, AFTER_T_CHOICES)
         self.output_hold: str = require_choice(_NAME_HOLD, output_hold, OUTPUT_HOLD_CHOICES)

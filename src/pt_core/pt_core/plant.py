@@ -120,7 +120,7 @@ class CanonicalPlant:
                  substeps: int = 4) -> None:
         self.a = require_vector("system.a", a, min_length=1)
         self.n = self.a.size
-        if c is None or len(c) == 0:
+        if c is None or (hasattr(c, "__len__") and len(c) == 0):
             c = np.eye(self.n)[0]
         self.c = require_vector("system.c", c, length=self.n)
         if not np.any(self.c != 0):

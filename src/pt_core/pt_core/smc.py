@@ -25,7 +25,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .control import ControlOutput, check_u_max, saturate
+from .control import ControlOutput, check_state_length, check_u_max, saturate
 from .hfunc import check_h_params, h_and_dh, h_scalar
 from .jet import chain_function
 from .schedule import PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
@@ -113,6 +113,7 @@ class PTSlidingMode:
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
         """u of eq. (36) before the switch, Remark 6 after."""
+        check_state_length(x, self.n)
         if self.schedule.phase(t) == PHASE_PRESCRIBED:
             mu = self.schedule.mu(t)
             z, _, dphi = self._chain.scalar(mu, x, self.k, self.h_a, self.h_b)
@@ -129,6 +130,7 @@ class PTSlidingMode:
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states ``x`` of shape (n, N)."""
         x = np.asarray(x, dtype=float)
+        check_state_length(x, self.n)
         c = np.asarray(self.dbar)
         dbar = c[0] + c[1:] @ np.abs(x)
         l = np.asarray(self.l)

@@ -16,6 +16,7 @@ a ``rate_hz`` timer integrates with the latest control received.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Optional
 
@@ -70,6 +71,7 @@ class ObserverNode(Node):
         self.u_latest: Optional[float] = None                 # real time
         self.u_rx = time.monotonic()
         self.stale = False
+        self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
 
     def _on_params(self, values: dict, built) -> None:
         # gains change at the next sample; the estimate itself carries over
@@ -100,6 +102,12 @@ class ObserverNode(Node):
         if t == self.t_prev:             # retransmitted sample: same answer
             self._publish(t)
             return
+        if self.lockstep and self.pending is not None and self.pending[0] == t:
+            # the plant re-sent a sample we could not integrate to yet: the control for
+            # t_prev was lost (e.g. this observer was restarted and matched the controller
+            # late); re-sending the estimate at t_prev makes the controller answer it again
+            self.health.event("control_rerequested", f"no control for t = {self.t_prev} yet")
+            self._publish(self.t_prev)
         self.pending = (t, y)
         if self.lockstep:
             self._process()
@@ -145,10 +153,20 @@ class ObserverNode(Node):
 
     def _step(self, u: float) -> None:
         t, y = self.pending
+        before = self.obs.xhat
         try:
-            self.obs.step(self.t_prev, t - self.t_prev, u, self.y_prev, y)
+            xhat = self.obs.step(self.t_prev, t - self.t_prev, u, self.y_prev, y)
         except Exception as exc:  # never let an input take the node down
             self.health.drop("output:step_error", repr(exc))
+            self.pending = None
+            return
+        if not all(math.isfinite(v) for v in xhat):
+            # gains too large for the sample period (guard.freeze_before too small): keep the
+            # last finite estimate, never publish NaN/Inf, and say so
+            self.obs.reset(before)
+            self.health.set_state(DiagnosticStatus.ERROR, f"estimate not finite after t = {t}"
+                                  " (raise guard.freeze_before): not published")
+            self.health.event("estimate_not_finite", f"step to t = {t}")
             self.pending = None
             return
         self.t_prev, self.y_prev = t, y

@@ -83,6 +83,7 @@ class PlantNode(Node):
         self.u_received = 0.0
         self.last_control_rx = time.monotonic()
         self.stale = False
+        self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
         self.started = False
         self.done = False
         self.last_publish = -1e9

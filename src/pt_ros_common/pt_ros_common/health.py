@@ -81,7 +81,12 @@ class Health:
         now = time.monotonic()
         if now - self._last_log.get(key, -1e9) >= LOG_EVERY_S:
             self._last_log[key] = now
-            (self._node.get_logger().warn if warn else self._node.get_logger().info)(text)
+            # one call site per severity: rclpy raises ValueError ("Logger severity cannot be
+            # changed between calls") when the same line logs at two severities
+            if warn:
+                self._node.get_logger().warning(text)
+            else:
+                self._node.get_logger().info(text)
 
     def set_state(self, level: bytes, message: str) -> None:
         """Set the level and message of the next /diagnostics status."""
