@@ -128,7 +128,8 @@ def test_realtime_mode_200hz_converges(ros):
     assert t[-1] == 4.0 and len(control) > 100
     norm = np.linalg.norm(x, axis=1)
     assert norm[0] > 0.5
-    # with wall-clock timing and one sample of delay the state reaches a small neighbourhood
-    # (measured 1e-4 idle, 1e-2 with the machine loaded): converged, not exact
-    assert np.all(np.isfinite(norm)) and norm[-1] < 0.05 * norm[0]
+    # with wall-clock timing and one sample of delay the state reaches a neighbourhood whose
+    # size depends on the machine's load (final norm measured 1e-4 idle, 1e-2 to 7e-2 with
+    # other test suites running): converged, not exact, and no timing is asserted
+    assert np.all(np.isfinite(norm)) and norm[-1] < 0.2 * norm[0]
     assert norm[-1] < np.min(norm[t < 1.0])
