@@ -17,6 +17,7 @@ from pathlib import Path
 from collections.abc import Sequence
 from typing import Callable, Optional
 
+import numpy as np
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -145,7 +146,7 @@ class RosTestEnv:
         end = time.monotonic() + settle
         self.spin_until(lambda: time.monotonic() > end, settle + 5.0, "discovery to settle")
 
-    def collect(self, topic: str, msg_type=Float64MultiArray, depth: int = 1000) -> "_Box":
+    def collect(self, topic: str, msg_type=Float64MultiArray, depth: int = 10000) -> "_Box":
         """Subscribe and keep every message received on ``topic``.
 
         The subscription is raw (bytes are stored, deserialised on access) so the probe keeps
@@ -183,6 +184,19 @@ class _Box(Sequence):
         if i not in self._cache:
             self._cache[i] = deserialize_message(self._raw[i], self._type)
         return self._cache[i]
+
+
+def samples_by_time(msgs) -> tuple[np.ndarray, np.ndarray]:
+    """Unique samples of a data topic by sample time, in time order.
+
+    Lockstep retransmissions carry identical values, so the first copy is kept.
+    Returns ``(t, values)`` with ``values`` of shape (N, fields - 1).
+    """
+    seen: dict[float, list[float]] = {}
+    for m in msgs:
+        seen.setdefault(m.data[0], list(m.data[1:]))
+    t = np.array(sorted(seen))
+    return t, np.array([seen[k] for k in t])
 
 
 def derived_params(base: Path, out: Path, **sections: dict) -> Path:

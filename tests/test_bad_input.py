@@ -30,7 +30,7 @@ from pt_core.params import NODE_SPECS, resolve_params
 from pt_core.simulate import simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
-from ros_harness import (CONFIG, alive, derived_params, diagnostics_of, spin_for,
+from ros_harness import (CONFIG, alive, derived_params, diagnostics_of, samples_by_time, spin_for,
                          wait_diagnostics, well_formed)
 
 STATE = ["t", "x1", "x2", "x3"]
@@ -70,12 +70,6 @@ def _inject(pub, labels, t, expected: Counter, topic: str, backwards: bool = Tru
         expected[f"{topic}:time_backwards"] += 1
 
 
-def _by_time(msgs) -> tuple[np.ndarray, np.ndarray]:
-    seen: dict[float, list[float]] = {}
-    for m in msgs:
-        seen.setdefault(m.data[0], list(m.data[1:]))
-    t = np.array(sorted(seen))
-    return t, np.array([seen[k] for k in t])
 
 
 def _dropped(values: dict[str, str]) -> dict[str, int]:
@@ -129,8 +123,8 @@ def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
     assert alive(ros) == ["controller_node", "plant_node"]
     # the loop never saw them: identical to pt_core
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    t, x = _by_time(well_formed(state, STATE, 1000.0))
-    tu, u = _by_time([m for m in well_formed(control, ["t", "u"], 1000.0) if m.data[0] <= 3.0])
+    t, x = samples_by_time(well_formed(state, STATE, 1000.0))
+    tu, u = samples_by_time([m for m in well_formed(control, ["t", "u"], 1000.0) if m.data[0] <= 3.0])
     assert np.array_equal(t, ref.t) and np.array_equal(tu, ref.t)
     np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
     np.testing.assert_allclose(x, ref.x, rtol=1e-12, atol=1e-300)
@@ -174,9 +168,9 @@ def test_example2_bad_output_estimate_and_control_dropped_loop_unchanged(ros):
                          10.0, f"{node} diagnostics to report {dict(want)}")
     assert alive(ros) == ["controller_node", "observer_node", "plant_node"]
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    t, x = _by_time(well_formed(state, ["t", "x1", "x2"], 1000.0))
-    te, xhat = _by_time(well_formed(estimate, est_labels, 1000.0))
-    _, u = _by_time(well_formed(control, ["t", "u"], 1000.0))
+    t, x = samples_by_time(well_formed(state, ["t", "x1", "x2"], 1000.0))
+    te, xhat = samples_by_time(well_formed(estimate, est_labels, 1000.0))
+    _, u = samples_by_time(well_formed(control, ["t", "u"], 1000.0))
     assert np.array_equal(t, ref.t) and np.array_equal(te, ref.t)
     np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
     np.testing.assert_allclose(xhat, ref.xhat, rtol=1e-12, atol=1e-300)

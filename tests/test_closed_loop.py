@@ -6,7 +6,7 @@ import numpy as np
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG, derived_params
+from ros_harness import CONFIG, derived_params, samples_by_time
 
 
 def _done(status: list) -> bool:
@@ -31,13 +31,6 @@ def _run_lockstep(ros, example: str, with_observer: bool = False, timeout: float
     return params, state, control, estimate
 
 
-def _by_time(msgs: list) -> tuple[np.ndarray, np.ndarray]:
-    """Unique samples by time (lockstep retransmissions carry identical values)."""
-    seen: dict[float, list[float]] = {}
-    for m in msgs:
-        seen.setdefault(m.data[0], list(m.data[1:]))
-    t = np.array(sorted(seen))
-    return t, np.array([seen[k] for k in t])
 
 
 def _matches(msgs: list, ref_t: np.ndarray, ref_v: np.ndarray, what: str):
@@ -47,7 +40,7 @@ def _matches(msgs: list, ref_t: np.ndarray, ref_v: np.ndarray, what: str):
     that the loop itself did get (the loop cannot advance without them), so it needs 99.5%
     of them; every sample it did receive must equal the simulation.
     """
-    t, v = _by_time(msgs)
+    t, v = samples_by_time(msgs)
     idx = np.searchsorted(ref_t, t)
     assert np.all(idx < ref_t.size) and np.array_equal(ref_t[idx], t), f"{what}: foreign times"
     assert t.size >= 0.995 * ref_t.size, f"{what}: only {t.size} of {ref_t.size} samples seen"
@@ -124,7 +117,7 @@ def test_realtime_mode_200hz_converges(ros):
     ros.wait_matched([state.sub, control.sub, status.sub])
     ros.call_trigger("/plant/reset")
     ros.spin_until(lambda: _done(status), 60.0, "the real-time episode to finish")
-    t, x = _by_time(state)
+    t, x = samples_by_time(state)
     assert t[-1] == 4.0 and len(control) > 100
     norm = np.linalg.norm(x, axis=1)
     assert norm[0] > 0.5

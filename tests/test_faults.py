@@ -25,21 +25,14 @@ from pt_core.params import resolve_params
 from pt_core.simulate import sample_time, simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
-from ros_harness import (CONFIG, alive, call_trigger_retry, collect_qos, derived_params, diagnostics_of,
-                         kill_process, send_signal, spin_for, start_process, wait_diagnostics,
-                         well_formed)
+from ros_harness import (CONFIG, alive, call_trigger_retry, collect_qos, derived_params,
+                         diagnostics_of, kill_process, samples_by_time, send_signal, spin_for,
+                         start_process, wait_diagnostics, well_formed)
 
 RATE = 1000.0
 OK, WARN = DiagnosticStatus.OK[0], DiagnosticStatus.WARN[0]
 
 
-def _by_time(msgs) -> tuple[np.ndarray, np.ndarray]:
-    """Unique samples by time (retransmissions carry identical values)."""
-    seen: dict[float, list[float]] = {}
-    for m in msgs:
-        seen.setdefault(m.data[0], list(m.data[1:]))
-    t = np.array(sorted(seen))
-    return t, np.array([seen[k] for k in t])
 
 
 def _k(status) -> int:
@@ -107,7 +100,7 @@ def test_controller_killed_and_restarted_loop_resumes_identical(ros):
     # the plant's own record (state; ~/status: the u it applied) is complete: the probe may
     # match a restarted process late and miss its first messages
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    t, x = _by_time(state)
+    t, x = samples_by_time(state)
     applied = _applied(status)
     assert np.array_equal(t, ref.t) and sorted(applied) == list(range(len(ref.t)))
     np.testing.assert_allclose([applied[k] for k in range(1, len(ref.t))], ref.u[:-1],
@@ -183,9 +176,9 @@ def _observer_restart_run(ros, kill_at: float):
     # the restarted observer starts from xhat0 at the first output it sees (sample k_r)
     cfg = ClosedLoopConfig.from_file(str(params))
     X, XH, U = _emulate_observer_restart(cfg, k_r)
-    t, x = _by_time(state)
-    _, u = _by_time(control)
-    te, xhat = _by_time(well_formed(estimate[n_est:], ["t", "xhat1", "xhat2"]))
+    t, x = samples_by_time(state)
+    _, u = samples_by_time(control)
+    te, xhat = samples_by_time(well_formed(estimate[n_est:], ["t", "xhat1", "xhat2"]))
     np.testing.assert_allclose(x, X, rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(u[:, 0], U, rtol=1e-12, atol=0)
     k_est = np.rint(te * RATE).astype(int)       # (the probe may have missed the first few)
@@ -263,9 +256,9 @@ def test_plant_killed_and_restarted_starts_a_new_episode(ros):
                          lambda lvl, msg, v: int(v.get("events.new_episode", 0)) >= 1,
                          10.0, f"{node} to report the new episode")
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    t, x = _by_time(state[marks[0]:])
-    tu, u = _by_time(control[marks[1]:])
-    te, xhat = _by_time(estimate[marks[2]:])
+    t, x = samples_by_time(state[marks[0]:])
+    tu, u = samples_by_time(control[marks[1]:])
+    te, xhat = samples_by_time(estimate[marks[2]:])
     assert t[0] == 0.0 and np.array_equal(x[0], ref.x[0])   # t = 0 from x0
     assert np.array_equal(t, ref.t) and np.array_equal(tu, ref.t) and np.array_equal(te, ref.t)
     np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
@@ -438,7 +431,7 @@ def test_plant_stale_control_when_controller_stopped(ros):
         ros, diag, "/plant", lambda lvl, msg, v: lvl == OK and "events.control_fresh" in v
         and int(v.get("events.stale_control", 0)) == len(stale), 10.0,
         f"the plant back to OK, {len(stale)} stale samples counted")
-    t, x = _by_time(well_formed(state, ["t", "x1", "x2", "x3"]))
+    t, x = samples_by_time(well_formed(state, ["t", "x1", "x2", "x3"]))
     norm = np.linalg.norm(x, axis=1)
     i_resume = np.nonzero(t >= st[i_last][0])[0][0]
     print(f"\nplant stale test: stale on t in [{st[i_first][0]:.3f}, {st[i_last][0]:.3f}], "

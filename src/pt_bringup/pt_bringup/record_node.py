@@ -25,7 +25,7 @@ Behaviour
   Clock, DiagnosticArray and all common interfaces are there).
 * Subscriptions are raw (``raw=True``): the CDR bytes go to the bag without
   deserialising or re-serialising, so a malformed message cannot crash the
-  recorder. Requested QoS: keep-last depth 1000, reliable when every
+  recorder. Requested QoS: keep-last depth 10000, reliable when every
   publisher offers reliable, otherwise best effort (``/clock`` publishers
   usually offer best effort, so it is recorded best effort), transient
   local only when every publisher offers it.
@@ -81,7 +81,7 @@ DEFAULT_TOPICS: tuple[str, ...] = (
 )
 
 #: History depth of the recorder's subscriptions.
-QUEUE_DEPTH = 1000
+QUEUE_DEPTH = 10000  # as deep as the writers (pt_ros_common.qos.DATA_QOS): ~10 s at 1 kHz
 
 
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:

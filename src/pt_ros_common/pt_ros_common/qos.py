@@ -4,11 +4,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 __all__ = ["DATA_QOS", "STATUS_QOS", "data_qos"]
 
-#: Data topics (state, output, state_estimate, control): reliable, volatile, last 1000 samples.
+#: Data topics (state, output, state_estimate, control): reliable, volatile, last 10000 samples.
 #: A reliable writer drops a sample a slow reader has not acknowledged only when its history
-#: is full, so the depth is what lets a recorder stall for ~1 s at 1 kHz without a gap (at 100
-#: a demo bag lost 9 consecutive samples), while a dead reader still never blocks the loop.
-DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+#: is full, so the depth is how long a reader (a recorder, a test probe) may stall without a
+#: gap: 10 s at 1 kHz, about 1 MB per writer. At 100 a demo bag lost 9 consecutive samples,
+#: and at 1000 a probe on a loaded 2-core machine still lost some; a dead reader never blocks
+#: the loop (keep-last).
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
