@@ -186,6 +186,17 @@ class _Box(Sequence):
         return self._cache[i]
 
 
+def wait_final(env: RosTestEnv, boxes: Sequence, t_end: float, timeout: float = 30.0) -> None:
+    """Wait until every box holds the sample stamped ``t_end`` (the episode's last).
+
+    Each topic comes from its own writer, so when one topic's last sample is in, another's
+    may still be in flight; samples of one writer arrive in order, so once a topic's final
+    sample is there, all its earlier ones are too.
+    """
+    env.spin_until(lambda: all(any(m.data[0] == t_end for m in b[-50:]) for b in boxes),
+                   timeout, f"the samples stamped t = {t_end} on every topic")
+
+
 def samples_by_time(msgs) -> tuple[np.ndarray, np.ndarray]:
     """Unique samples of a data topic by sample time, in time order.
 

@@ -30,8 +30,8 @@ from pt_core.params import NODE_SPECS, resolve_params
 from pt_core.simulate import simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
-from ros_harness import (CONFIG, alive, derived_params, diagnostics_of, samples_by_time, spin_for,
-                         wait_diagnostics, well_formed)
+from ros_harness import (CONFIG, alive, derived_params, diagnostics_of, samples_by_time,
+                         spin_for, wait_diagnostics, wait_final, well_formed)
 
 STATE = ["t", "x1", "x2", "x3"]
 NAN, INF = float("nan"), float("inf")
@@ -108,8 +108,7 @@ def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
         # well-formed, for no current sample (and far too large): the plant ignores it
         inj_control.publish(make_array(t + 0.0123456, [1e6], ["t", "u"]))
     ros.spin_until(lambda: status[-1].data[2] == 1.0, 90.0, "the episode to finish")
-    ros.spin_until(lambda: any(m.data[0] == 3.0 for m in control[-20:]), 10.0,
-                   "the last control")
+    wait_final(ros, [state, control], 3.0)
 
     def counted(want):
         return lambda level, msg, v: _dropped(v) == dict(want)
@@ -161,8 +160,7 @@ def test_example2_bad_output_estimate_and_control_dropped_loop_unchanged(ros):
         _inject(inj_control, ["t", "u"], t, to_plant, "control", backwards=False)
         to_obs.update(to_plant - before)               # the observer hears control too
     ros.spin_until(lambda: status[-1].data[2] == 1.0, 90.0, "the episode to finish")
-    ros.spin_until(lambda: any(m.data[0] == 3.5 for m in control[-20:]), 10.0,
-                   "the last control")
+    wait_final(ros, [state, control, estimate], 3.5)
     for node, want in (("/observer", to_obs), ("/controller", to_ctrl), ("/plant", to_plant)):
         wait_diagnostics(ros, diag, node, lambda lvl, msg, v, w=want: _dropped(v) == dict(w),
                          10.0, f"{node} diagnostics to report {dict(want)}")

@@ -6,7 +6,7 @@ import numpy as np
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG, derived_params, samples_by_time
+from ros_harness import CONFIG, derived_params, samples_by_time, wait_final
 
 
 def _done(status: list) -> bool:
@@ -26,8 +26,8 @@ def _run_lockstep(ros, example: str, with_observer: bool = False, timeout: float
     ros.wait_matched([b.sub for b in (state, control, status, estimate) if b is not None])
     ros.call_trigger("/plant/reset")
     ros.spin_until(lambda: _done(status), timeout, f"{example} episode to finish")
-    ros.spin_until(lambda: len(control) and control[-1].data[0] == state[-1].data[0], 10.0,
-                   "the last control")
+    wait_final(ros, [b for b in (state, control, estimate) if b is not None],
+               status[-1].data[0])
     return params, state, control, estimate
 
 
