@@ -39,7 +39,9 @@ def main() -> None:
         pub = node.create_publisher(Float64MultiArray, "pong", qos)
         node.create_subscription(Float64MultiArray, "ping", pub.publish, qos)
         try:
-            ex.spin()
+            while rclpy.ok():
+                # a spin_once loop: EventsExecutor.spin() delivered no callbacks here
+                ex.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
             pass
         return

@@ -6,7 +6,8 @@ Measured in one run, as ratios: a ping-pong of the same message between two
 processes (the middleware's limit here), the state-feedback lockstep loop
 (plant -> controller -> plant, Example 1) and the output-feedback loop (plant
 -> observer -> controller -> plant, Example 2), each with the
-SingleThreadedExecutor and the EventsExecutor, reliable QoS.  Also: real-time
+SingleThreadedExecutor and the EventsExecutor (the nodes' ``executor``
+parameter), reliable QoS.  Also: real-time
 mode at 500 Hz and 1 kHz (plant timer jitter and missed periods from its
 /diagnostics, CPU per node), record_node throughput (two topics at 1-4 kHz
 each, messages lost), and resident memory of each node process against a
@@ -244,16 +245,18 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     sec = 3.0 if a.quick else a.seconds
     out: dict = {"date": time.strftime("%Y-%m-%d %H:%M"), "load_avg": os.getloadavg()[0]}
-    execs = ["single_threaded"] if a.quick else ["single_threaded", "events"]
+    execs = ["events", "single_threaded"]
     for ex in execs:
         out[f"pingpong_{ex}"] = pingpong(sec, ex)
-    out["lockstep_ex1_single_threaded"] = lockstep("example1_ntv.yaml", False, sec,
-                                                   "single_threaded")
-    out["lockstep_ex2_single_threaded"] = lockstep("example2_output_feedback.yaml", True, sec,
-                                                   "single_threaded")
-    base = out["pingpong_single_threaded"]["round_trips_per_s"]
-    for key in ("lockstep_ex1_single_threaded", "lockstep_ex2_single_threaded"):
-        out[key]["ratio_to_pingpong"] = out[key]["steps_per_s"] / base
+    best = max(out[f"pingpong_{ex}"]["round_trips_per_s"] for ex in execs)
+    for ex in execs:
+        same = out[f"pingpong_{ex}"]["round_trips_per_s"]
+        for name, cfg, obs in (("ex1", "example1_ntv.yaml", False),
+                               ("ex2", "example2_output_feedback.yaml", True)):
+            r = lockstep(cfg, obs, sec, ex)
+            r["ratio_to_pingpong_same_executor"] = r["steps_per_s"] / same
+            r["ratio_to_fastest_pingpong"] = r["steps_per_s"] / best
+            out[f"lockstep_{name}_{ex}"] = r
     for rate in ([500.0] if a.quick else [500.0, 1000.0]):
         out[f"realtime_{int(rate)}hz"] = realtime(rate, sec if a.quick else max(sec, 30.0))
     for rate in ([1000.0] if a.quick else [1000.0, 2000.0, 4000.0]):

@@ -115,10 +115,10 @@ COMMON = [
     ParamSpec("qos.reliability", "string", "reliable",
               "Reliability of the data topics: reliable | best_effort (all nodes alike).",
               read_only=True, choices=("reliable", "best_effort")),
-    ParamSpec("executor", "string", "single_threaded",
-              "rclpy executor spinning the node: single_threaded (SingleThreadedExecutor) | "
-              "events (rclpy.experimental.EventsExecutor; experimental: a node spun by it "
-              "stopped answering ~/reset here).",
+    ParamSpec("executor", "string", "events",
+              "rclpy executor spinning the node: events (rclpy.experimental.EventsExecutor, "
+              "about 2x the lockstep rate of the other; see docs/BENCHMARKS.md) | "
+              "single_threaded (SingleThreadedExecutor).",
               read_only=True, choices=("events", "single_threaded")),
 ]
 

@@ -24,7 +24,12 @@ def run_node(factory: Callable[[], "rclpy.node.Node"], argv: Sequence[str] | Non
             else "single_threaded"
         executor = EventsExecutor() if kind == "events" else SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        if kind == "events":
+            # a spin_once loop: EventsExecutor.spin() delivered no callbacks here
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+        else:
+            executor.spin()
     except BadParameterFile as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
