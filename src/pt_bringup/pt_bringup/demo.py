@@ -158,7 +158,7 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
         print(f"demo: episode of {steps} samples in {elapsed:.1f} s wall "
               f"({steps / max(elapsed, 1e-9):.0f} samples/s)")
         time.sleep(1.0)  # last messages reach the recorder
-        procs.stop(procs.procs[0])
+        procs.stop(procs.procs[0], timeout=90.0)  # it writes what it still has queued
     finally:
         procs.stop_all()
         executor.shutdown()

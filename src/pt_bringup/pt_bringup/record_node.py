@@ -325,11 +325,15 @@ def _spin(node: RecordNode, executor: Executor, stop: _StopFlag,
         executor.spin_once(timeout_sec=0.05)
 
 
-def _drain(node: RecordNode, executor: Executor, max_s: float = 0.5) -> None:
-    """Run callbacks still queued when the recording stops."""
+def _drain(node: RecordNode, executor: Executor, max_s: float = 60.0) -> None:
+    """Write what is still queued when the recording stops, until 50 ms pass without data.
+
+    A recorder behind a fast lockstep loop can be seconds behind it (its readers hold up to
+    10000 samples per topic); stopping after a fixed 0.5 s cut a demo bag short by 646 samples.
+    """
     end = time.monotonic() + max_s
     idle = 0
-    while idle < 3 and time.monotonic() < end and rclpy.ok(context=node.context):
+    while idle < 5 and time.monotonic() < end and rclpy.ok(context=node.context):
         before = node.message_count
         executor.spin_once(timeout_sec=0.01)
         idle = idle + 1 if node.message_count == before else 0
