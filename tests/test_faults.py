@@ -168,7 +168,7 @@ def _observer_restart_run(ros, kill_at: float):
     n_est = len(estimate)
     ros.start("pt_observer", "observer_node", params, name="observer_restarted")
     ros.spin_until(lambda: _done(status), 90.0, "the episode to finish")
-    wait_final(ros, [state, control], status[-1].data[0])
+    wait_final(ros, [state, control, estimate], status[-1].data[0])
     t_end = state[-1].data[0]
     ros.spin_until(lambda: any(m.data[0] == t_end for m in estimate[-10:]), 10.0,
                    "the last estimate")
@@ -249,7 +249,7 @@ def test_plant_killed_and_restarted_starts_a_new_episode(ros):
     call_trigger_retry(ros, "/plant/reset")   # autostart: false, as in all tests
     ros.spin_until(lambda: len(status) > marks[3] and _done(status), 90.0,
                    "the new episode to finish")
-    wait_final(ros, [state, control], status[-1].data[0])
+    wait_final(ros, [state, control, estimate], status[-1].data[0])
     assert alive(ros) == ["controller_node", "observer_node", "plant_node"]
     for node in ("/observer", "/controller"):
         wait_diagnostics(ros, diag, node,
