@@ -93,6 +93,7 @@ def test_controller_killed_and_restarted_loop_resumes_identical(ros):
     n_status = len(cstatus)
     ros.start("pt_controller", "controller_node", params, name="controller_restarted")
     ros.spin_until(lambda: _done(status), 90.0, "the episode to finish")
+    wait_final(ros, [state], status[-1].data[0])
     assert alive(ros) == ["plant_node", "controller_node"]
     ev = wait_diagnostics(ros, diag, "/plant",
                           lambda lvl, msg, v: int(v.get("events.republish", 0)) >= 5, 10.0,
@@ -293,6 +294,7 @@ def test_best_effort_with_every_tenth_state_lost_still_identical(ros):
     spin_for(ros, 1.0)
     ros.call_trigger("/plant/reset")
     ros.spin_until(lambda: _done(status), 120.0, "the episode to finish")
+    wait_final(ros, [state], status[-1].data[0])
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
     applied = _applied(status)
     ks = sorted(applied)
