@@ -192,3 +192,42 @@ def test_plant_parameter_rules():
     with pytest.raises(ValueError, match="plant.substeps"):
         CanonicalPlant([0.0], substeps=0)
     assert list(CanonicalPlant([0.0, 0.0, 0.0]).c) == [1.0, 0.0, 0.0]
+
+
+_DISTURBANCES = [
+    Disturbance(),
+    Disturbance("example3"),
+    Disturbance("sinusoids", amplitudes=[0.2, 0.05, 0.01], frequencies=[1.0, 7.0, 30.0], seed=3),
+]
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 6])
+@pytest.mark.parametrize("dist", range(len(_DISTURBANCES)))
+def test_one_state_fast_path_matches_the_numpy_batch_path(n, dist, seed):
+    """step() of one state runs on plain floats, of a batch on numpy: two implementations of
+    the same RK4 that must agree to round-off for any a, disturbance and substeps."""
+    d = _DISTURBANCES[dist]
+    if d.kind == "example3" and n < 2:
+        pytest.skip("example3 needs n >= 2")
+    rng = np.random.default_rng(seed + 10 * n + dist)
+    for substeps in (1, 4):
+        plant = CanonicalPlant(rng.uniform(-2, 1, n), disturbance=d, substeps=substeps)
+        for _ in range(5):
+            x0 = rng.uniform(-2, 2, n)
+            u = float(rng.uniform(-3, 3))
+            t0 = float(rng.uniform(0, 5))
+            fast = plant.step(x0, u, t0, 1e-2)
+            batch = plant.step(x0[:, None], u, t0, 1e-2)[:, 0]
+            assert isinstance(fast, np.ndarray) and fast.shape == (n,)
+            np.testing.assert_allclose(fast, batch, rtol=1e-14, atol=1e-15)
+
+
+def test_fast_path_is_bit_identical_for_the_chain(seed):
+    """With a = 0 and no disturbance both paths do the very same IEEE operations."""
+    rng = np.random.default_rng(seed)
+    plant = CanonicalPlant([0.0, 0.0, 0.0], substeps=4)
+    for _ in range(20):
+        x0 = rng.uniform(-2, 2, 3)
+        u = float(rng.uniform(-3, 3))
+        assert np.array_equal(plant.step(x0, u, 0.25, 1e-3),
+                              plant.step(x0[:, None], u, 0.25, 1e-3)[:, 0])
