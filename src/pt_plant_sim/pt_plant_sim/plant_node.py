@@ -87,6 +87,7 @@ class PlantNode(Node):
         self.started = False
         self.done = False
         self.last_publish = -1e9
+        self.output_first = False
         duration = self.params.values["duration"]
         self.last_k: Optional[int] = int(round(duration * self.rate)) if duration > 0 else None
 
@@ -111,11 +112,19 @@ class PlantNode(Node):
 
     def _publish_sample(self) -> None:
         t = self.t
+        # the topic the loop waits for goes first (state, or output when only an observer
+        # listens, see _ready): the others are then off the loop's critical path
+        y = self.plant.output(self.x, self.k, t)
+        state = make_array(t, self.x.tolist(), self.state_labels)
+        output = make_array(t, [y], ["t", "y"])
+        if self.output_first:
+            self.pub_output.publish(output)
+            self.pub_state.publish(state)
+        else:
+            self.pub_state.publish(state)
+            self.pub_output.publish(output)
         if self.pub_clock is not None:
             self.pub_clock.publish(ClockMsg(clock=Time(nanoseconds=round(t * 1e9)).to_msg()))
-        y = self.plant.output(self.x, self.k, t)
-        self.pub_state.publish(make_array(t, self.x.tolist(), self.state_labels))
-        self.pub_output.publish(make_array(t, [y], ["t", "y"]))
         self.pub_status.publish(make_array(
             t, [float(self.k), float(self.done), self.u, float(self.stale)], STATUS_LABELS))
         self.last_publish = time.monotonic()
@@ -136,8 +145,10 @@ class PlantNode(Node):
             self.done = True
 
     def _ready(self) -> bool:
-        return (self.count_publishers("control") > 0 and
-                self.count_subscribers("state") + self.count_subscribers("output") > 0)
+        n_state = self.count_subscribers("state")
+        self.output_first = n_state == 0   # output feedback only: an observer waits for y
+        return self.count_publishers("control") > 0 and n_state + self.count_subscribers(
+            "output") > 0
 
     def _watchdog(self) -> None:
         """Lockstep: start when a consumer is there, re-publish a sample nobody answered."""
