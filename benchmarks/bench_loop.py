@@ -115,8 +115,25 @@ def pingpong(seconds: float, executor: str) -> dict:
             w.close()
 
 
+def _plant_diagnostics(w: World) -> list:
+    """Subscribe to /diagnostics; the returned list fills with (stamp_s, {key: value}) of
+    the plant.  At 1 Hz this costs the loop nothing, unlike a per-step subscription."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    got: list = []
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        for st in msg.status:
+            if st.name.endswith("/plant"):
+                got.append((stamp, {kv.key: kv.value for kv in st.values}))
+
+    w.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+    return got
+
+
 def lockstep(example: str, observer: bool, seconds: float, executor: str) -> dict:
-    from std_msgs.msg import Float64MultiArray
+    """Steps per second of the lockstep loop, from the plant's own /diagnostics (k and the
+    stamp of two reports), so that no extra subscriber loads the loop."""
     from std_srvs.srv import Trigger
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
@@ -129,21 +146,24 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str) -> dic
             if observer:
                 nodes["observer"] = w.start([_exe("pt_observer", "observer_node"), *ros], "o")
             nodes["plant"] = w.start([_exe("pt_plant_sim", "plant_node"), *ros], "p")
-            status: list = []
-            w.node.create_subscription(Float64MultiArray, "/plant/status",
-                                       lambda m: status.append((time.monotonic(), m.data[1])), 10)
+            diag = _plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
             w.spin_for(30.0, cli.service_is_ready)
             w.spin_for(1.0)
             fut = cli.call_async(Trigger.Request())
             w.spin_for(30.0, fut.done)
             w.spin_for(2.0)  # warm-up
-            k0 = status[-1] if status else (time.monotonic(), 0.0)
+            n0 = len(diag)
+            w.spin_for(10.0, lambda: len(diag) > n0)
             cpu0 = {n: _cpu_s(p.pid) for n, p in nodes.items()}
+            c0 = time.monotonic()
+            (s0, d0) = diag[-1]
             w.spin_for(seconds)
-            k1 = status[-1]
-            el = k1[0] - k0[0]
-            res = {"steps_per_s": (k1[1] - k0[1]) / el}
+            n1 = len(diag)
+            w.spin_for(10.0, lambda: len(diag) > n1)
+            (s1, d1) = diag[-1]
+            el = time.monotonic() - c0
+            res = {"steps_per_s": (int(d1["k"]) - int(d0["k"])) / (s1 - s0)}
             res.update({f"cpu_{n}": (_cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
             res.update({f"rss_mb_{n}": _rss_mb(p.pid) for n, p in nodes.items()})
             return res
