@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG, derived_params, samples_by_time, wait_final
+from ros_harness import CONFIG, derived_params, samples_by_time, wait_diagnostics, wait_final
 
 
 def _done(status: list) -> bool:
@@ -112,11 +113,23 @@ def test_realtime_mode_200hz_converges(ros):
     state = ros.collect("state")
     control = ros.collect("control")
     status = ros.collect("/plant/status")
+    diag = ros.collect("/diagnostics", DiagnosticArray)
     ros.start("pt_controller", "controller_node", params)
     ros.start("pt_plant_sim", "plant_node", params, ("-p", "autostart:=false"))
-    ros.wait_matched([state.sub, control.sub, status.sub])
+    ros.wait_matched([state.sub, control.sub, status.sub, diag.sub])
     ros.call_trigger("/plant/reset")
     ros.spin_until(lambda: _done(status), 60.0, "the real-time episode to finish")
+    # the plant reports its timer and the loop latency (figures not asserted: machine load)
+    _, _, d = wait_diagnostics(ros, diag, "/plant", lambda lvl, msg, v: v.get("done") == "True",
+                               10.0, "the plant's diagnostics after the episode")
+    ticks, missed = int(d["timer.ticks"]), int(d["timer.missed_periods"])
+    assert ticks >= 800 and 0 <= missed < ticks       # 4 s at 200 Hz: 801 samples
+    jitter = [float(d[f"timer.jitter_{q}_ms"]) for q in ("p50", "p99", "max")]
+    latency = [float(d[f"latency.{q}_ms"]) for q in ("p50", "p99", "max")]
+    assert 0.0 <= jitter[0] <= jitter[1] <= jitter[2]
+    assert 0.0 < latency[0] <= latency[1] <= latency[2]
+    assert 0 < int(d["latency.samples"]) <= ticks
+    assert abs(float(d["timer.mean_period_ms"]) - 5.0) < 1.0
     t, x = samples_by_time(state)
     assert t[-1] == 4.0 and len(control) > 100
     norm = np.linalg.norm(x, axis=1)

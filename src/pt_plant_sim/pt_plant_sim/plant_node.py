@@ -9,6 +9,10 @@ Sample k is taken at t_k = k / rate_hz; between samples the plant is
 integrated with the held control by :meth:`pt_core.plant.CanonicalPlant.step`,
 the very call of pt_core's sampled-data simulation.
 
+``/diagnostics`` also reports the loop latency (``latency.*``: from
+publishing sample k to the arrival of the first control stamped t_k) and,
+in real time, the timer's period jitter and missed periods (``timer.*``).
+
 Lockstep (``lockstep: true``): sample k is published, and the plant advances
 only when the control stamped t_k arrives; if none comes within
 ``lockstep_timeout`` (wall clock) the sample is published again.  The loop is
@@ -32,13 +36,14 @@ from std_srvs.srv import Trigger
 
 from pt_core.config import build_plant
 from pt_core.simulate import sample_time
-from pt_ros_common.health import Health, TimerStats
+from pt_ros_common.health import DurationHistogram, Health, TimerStats
 from pt_ros_common.messages import field_labels, make_array
 from pt_ros_common.node_main import run_node
 from pt_ros_common.parameters import NodeParameters
 from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos
 
 STATUS_LABELS = ["t", "k", "done", "u", "stale"]
+SENT_RING = 256   # publish times of the last samples, for the loop latency
 
 
 class PlantNode(Node):
@@ -66,7 +71,8 @@ class PlantNode(Node):
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.health.publish, clock=wall)
         self.armed = v["autostart"]
-        self.timing = TimerStats(self.dt, int(60 * self.rate))
+        self.timing = TimerStats(self.dt)
+        self.latency = DurationHistogram()
         self._start_episode()
         if self.lockstep:
             self.create_timer(min(0.02, v["lockstep_timeout"]), self._watchdog, clock=wall)
@@ -83,6 +89,10 @@ class PlantNode(Node):
         self.u_received = 0.0
         self.last_control_rx = time.monotonic()
         self.stale = False
+        self.timing.reset()
+        self.latency.reset()
+        self._sent: list = [(None, 0.0)] * SENT_RING   # (k, monotonic time of publishing k)
+        self._answered = -1                             # last k whose first control came
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
         self.started = False
         self.done = False
@@ -117,6 +127,7 @@ class PlantNode(Node):
         y = self.plant.output(self.x, self.k, t)
         state = make_array(t, self.x.tolist(), self.state_labels)
         output = make_array(t, [y], ["t", "y"])
+        self._sent[self.k % SENT_RING] = (self.k, time.monotonic())
         if self.output_first:
             self.pub_output.publish(output)
             self.pub_state.publish(state)
@@ -197,6 +208,7 @@ class PlantNode(Node):
         if res is None:
             return
         t, (u,) = res
+        self._note_latency(t)
         if not self.lockstep:
             self.u_received = u
             self.last_control_rx = time.monotonic()
@@ -206,9 +218,28 @@ class PlantNode(Node):
         self._advance(u)
         self._publish_sample()
 
+    def _note_latency(self, t: float) -> None:
+        """Loop latency: publishing sample k to the first control stamped t_k arriving."""
+        if not 0.0 <= t <= self.t:
+            return   # from the future, or from before the episode: not an answer
+        k = round(t * self.rate)
+        sent_k, sent = self._sent[k % SENT_RING]
+        if sent_k == k and k > self._answered:
+            self._answered = k
+            self.latency.add(time.monotonic() - sent)
+
     def _diag_values(self):
         return [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
-                ("norm_x", float(np.linalg.norm(self.x)))] + self.timing.values()
+                ("norm_x", float(np.linalg.norm(self.x)))] + self.timing.values() + \
+            self._latency_values()
+
+    def _latency_values(self):
+        if not self.latency.count:
+            return []
+        p50, p99 = self.latency.percentiles_ms(0.5, 0.99)
+        return [("latency.samples", self.latency.count), ("latency.p50_ms", f"{p50:.6g}"),
+                ("latency.p99_ms", f"{p99:.6g}"),
+                ("latency.max_ms", f"{self.latency.max * 1e3:.6g}")]
 
 
 def main(argv=None) -> int:

@@ -10,7 +10,7 @@ reaches an integrator or a control law.
 from __future__ import annotations
 
 import time
-from collections import deque
+from array import array
 from typing import Callable, Optional, Sequence
 
 import numpy as np
@@ -22,7 +22,7 @@ from std_msgs.msg import Float64MultiArray
 from .messages import MalformedMessage, parse_array
 from .qos import STATUS_QOS
 
-__all__ = ["Health", "TimerStats"]
+__all__ = ["Health", "TimerStats", "DurationHistogram"]
 
 LOG_EVERY_S = 5.0
 
@@ -114,40 +114,97 @@ class Health:
         self._pub.publish(arr)
 
 
+class DurationHistogram:
+    """Durations binned at 1 us up to 20 ms: O(1) to add, O(bins) to summarise.
+
+    Percentiles are upper bounds exact to 1 us (bin upper edges); a
+    percentile that falls beyond 20 ms is reported as the exact maximum.
+    """
+
+    BIN_S = 1e-6
+    BINS = 20000
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every value."""
+        self.count = 0
+        self.total = 0.0
+        self.max = 0.0
+        self._hist = array("q", bytes(8 * self.BINS))
+
+    def add(self, seconds: float) -> None:
+        """Record one duration (s, >= 0)."""
+        self.count += 1
+        self.total += seconds
+        if seconds > self.max:
+            self.max = seconds
+        i = int(seconds / self.BIN_S)
+        self._hist[i if i < self.BINS else self.BINS - 1] += 1
+
+    def percentiles_ms(self, *qs: float) -> list[float]:
+        """Upper bounds (ms) of the q-quantiles, q in (0, 1]; empty histogram: NaN."""
+        if not self.count:
+            return [float("nan")] * len(qs)
+        cum = np.cumsum(np.frombuffer(self._hist, dtype=np.int64))
+        out = []
+        for q in qs:
+            i = int(np.searchsorted(cum, q * cum[-1]))
+            edge = self.max if i >= self.BINS - 1 else min((i + 1) * self.BIN_S, self.max)
+            out.append(edge * 1e3)
+        return out
+
+
 class TimerStats:
     """Period statistics of a fixed-rate timer (real-time mode), for /diagnostics.
+
+    Jitter is |interval - period|, kept in a :class:`DurationHistogram`, so a
+    tick costs O(1) and a report O(bins): reporting at 1 Hz never delays the
+    timer it measures (sorting the last 60 s of intervals at every report took
+    about 9 ms at 1 kHz and caused missed periods).
 
     Parameters
     ----------
     period : float
         Nominal period (s).
-    keep : int
-        Number of most recent intervals kept.
     """
 
-    def __init__(self, period: float, keep: int) -> None:
+    def __init__(self, period: float) -> None:
         self.period = period
-        self.intervals: deque = deque(maxlen=max(keep, 10))
+        self.jitter = DurationHistogram()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every tick (a new episode)."""
+        self.first: Optional[float] = None
         self.last: Optional[float] = None
         self.ticks = 0
+        self.missed = 0
+        self.jitter.reset()
 
     def tick(self, now: float) -> None:
         """Record a timer callback at monotonic time ``now``."""
-        if self.last is not None:
-            self.intervals.append(now - self.last)
+        last = self.last
         self.last = now
         self.ticks += 1
+        if last is None:
+            self.first = now
+            return
+        interval = now - last
+        self.jitter.add(abs(interval - self.period))
+        late = int(interval / self.period + 0.5) - 1   # whole periods skipped
+        if late > 0:
+            self.missed += late
 
     def summary(self) -> dict:
-        """Jitter |interval - period| p50/p99/max (ms) and missed periods (> 1.5 periods)."""
-        if not self.intervals:
+        """Jitter p50/p99/max (ms), missed periods (an interval of ~m periods misses m - 1)."""
+        if self.ticks < 2:
             return {}
-        iv = np.asarray(self.intervals)
-        jit = np.abs(iv - self.period) * 1e3
-        return {"ticks": self.ticks, "jitter_p50_ms": float(np.percentile(jit, 50)),
-                "jitter_p99_ms": float(np.percentile(jit, 99)), "jitter_max_ms": float(jit.max()),
-                "missed_periods": int(np.sum(np.floor(iv / self.period + 0.5) - 1)),
-                "mean_period_ms": float(iv.mean() * 1e3)}
+        p50, p99 = self.jitter.percentiles_ms(0.5, 0.99)
+        return {"ticks": self.ticks, "jitter_p50_ms": p50, "jitter_p99_ms": p99,
+                "jitter_max_ms": self.jitter.max * 1e3, "missed_periods": self.missed,
+                "mean_period_ms": (self.last - self.first) / (self.ticks - 1) * 1e3}
 
     def values(self) -> list[tuple[str, str]]:
         """``(key, value)`` pairs for a DiagnosticStatus."""
