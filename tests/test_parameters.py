@@ -117,3 +117,23 @@ def test_bad_parameter_file_exits_nonzero_with_message(ros, change, words):
     assert rc != 0
     for w in words:
         assert w in out, out
+
+
+def test_sched_priority_puts_every_thread_of_the_node_under_fifo(ros):
+    """``sched_priority: 10`` moves all threads of the process (DDS ones included) to
+    SCHED_FIFO; where the kernel refuses, the node warns, keeps running and changes nothing."""
+    import os
+    params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "fifo.yaml",
+                            **{"/**": {"sched_priority": 10}})
+    proc = ros.start("pt_controller", "controller_node", params)
+    client = AsyncParameterClient(ros.node, "controller")
+    ros.spin_until(lambda: client.services_are_ready(), 30.0, "parameter services")
+    ros.spin_until(lambda: "thread(s)" in ros.log(proc), 10.0, "the scheduling log line")
+    tids = [int(t) for t in os.listdir(f"/proc/{proc.pid}/task")]
+    policies = {os.sched_getscheduler(t) for t in tids}
+    if "SCHED_FIFO priority 10 on" in ros.log(proc):
+        assert len(tids) > 3 and policies == {os.SCHED_FIFO}
+        assert {os.sched_getparam(t).sched_priority for t in tids} == {10}
+    else:
+        assert "refused" in ros.log(proc) and os.SCHED_FIFO not in policies
+    assert proc.poll() is None

@@ -120,6 +120,12 @@ COMMON = [
               "about 2x the lockstep rate of the other; see docs/BENCHMARKS.md) | "
               "single_threaded (SingleThreadedExecutor).",
               read_only=True, choices=("events", "single_threaded")),
+    ParamSpec("sched_priority", "int", 0,
+              "Real-time scheduling of the node process: 0 = the OS default; 1-99 = SCHED_FIFO "
+              "at this priority for all its threads (needs CAP_SYS_NICE; if refused the node "
+              "warns and keeps the default). For real-time mode: in lockstep the loop is "
+              "CPU-bound and FIFO nodes would starve other processes.",
+              read_only=True, lo=0, hi=99),
 ]
 
 STALE_ACTIONS = ("zero", "hold")

@@ -10,8 +10,23 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 
 from .parameters import BadParameterFile
+from .realtime import set_fifo_priority
 
 __all__ = ["run_node"]
+
+
+def _apply_sched_priority(node: "rclpy.node.Node") -> None:
+    """SCHED_FIFO for every thread (DDS, executor) when ``sched_priority`` > 0."""
+    priority = node.get_parameter("sched_priority").value \
+        if node.has_parameter("sched_priority") else 0
+    if priority <= 0:
+        return
+    changed, error = set_fifo_priority(priority)
+    if error:
+        node.get_logger().warning(f"{error}; running with the default scheduling "
+                                  f"({changed} thread(s) changed)")
+    else:
+        node.get_logger().info(f"SCHED_FIFO priority {priority} on {changed} thread(s)")
 
 
 def run_node(factory: Callable[[], "rclpy.node.Node"], argv: Sequence[str] | None = None) -> int:
@@ -24,6 +39,7 @@ def run_node(factory: Callable[[], "rclpy.node.Node"], argv: Sequence[str] | Non
             else "single_threaded"
         executor = EventsExecutor() if kind == "events" else SingleThreadedExecutor()
         executor.add_node(node)
+        _apply_sched_priority(node)
         if kind == "events":
             # a spin_once loop: EventsExecutor.spin() delivered no callbacks here
             while rclpy.ok():
