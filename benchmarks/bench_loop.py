@@ -171,27 +171,22 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str) -> dic
             w.close()
 
 
-def realtime(rate: float, seconds: float) -> dict:
-    from diagnostic_msgs.msg import DiagnosticArray
+def realtime(rate: float, seconds: float, priority: int = 0) -> dict:
+    """Example 1 in real time: the plant's timer jitter, missed periods and loop latency
+    (sample published -> first control computed from it received) from its /diagnostics,
+    and CPU per node.  ``priority`` > 0 runs the nodes with ``sched_priority`` (SCHED_FIFO)."""
     from std_srvs.srv import Trigger
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         w = World(tmp)
         try:
             params = _params("example1_ntv.yaml", tmp, "p.yaml",
-                             {"lockstep": False, "rate_hz": rate},
+                             {"lockstep": False, "rate_hz": rate, "sched_priority": priority},
                              {"duration": 0.0, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
             nodes = {"controller": w.start([_exe("pt_controller", "controller_node"), *ros], "c"),
                      "plant": w.start([_exe("pt_plant_sim", "plant_node"), *ros], "p")}
-            diag: dict = {}
-
-            def on_diag(msg: DiagnosticArray) -> None:
-                for st in msg.status:
-                    if st.name.endswith("/plant"):
-                        diag.update({kv.key: kv.value for kv in st.values})
-
-            w.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+            diag = _plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
             w.spin_for(30.0, cli.service_is_ready)
             w.spin_for(1.0)
@@ -201,8 +196,9 @@ def realtime(rate: float, seconds: float) -> dict:
             t0 = time.monotonic()
             w.spin_for(seconds + 1.5)
             el = time.monotonic() - t0
-            res = {k.removeprefix("timer."): float(v) for k, v in diag.items()
-                   if k.startswith("timer.")}
+            last = diag[-1][1] if diag else {}
+            res = {k.removeprefix("timer."): float(v) for k, v in last.items()
+                   if k.startswith(("timer.", "latency."))}
             res.update({f"cpu_{n}": (_cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
             if res.get("ticks"):
                 res["missed_fraction"] = res["missed_periods"] / res["ticks"]
