@@ -31,6 +31,10 @@ from .validation import require_int_range, require_positive, require_vector
 
 __all__ = ["NTVStateFeedback", "ntv_auxiliary"]
 
+#: ``_new_tuple(ControlOutput, (u, phase, mu, u_raw))`` is what the named tuple's generated
+#: ``__new__`` does, at half its cost (0.13 against 0.26 us): for the per-sample hot path.
+_new_tuple = tuple.__new__
+
 
 def ntv_auxiliary(x: Sequence[float], mu: float, k: float, h_a: float, h_b: float,
                   r: int = 1):
@@ -104,6 +108,7 @@ class NTVStateFeedback:
         self._post = chain_function(self.n, 0)
         self._a_arr = np.asarray(self.a)
         self._has_a = any(v != 0.0 for v in self.a)
+        self._switch_time = self.schedule.switch_time if self.schedule is not None else 0.0
 
     def _ax(self, x: Sequence[float]) -> float:
         s = 0.0
@@ -123,21 +128,23 @@ class NTVStateFeedback:
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
         """u = -a.x - phi_n at time t (eq. 9), with the phase switch and guard.
 
-        The hot path of the controller node (about 2 us at n = 2, 3): the same
-        branches as :meth:`law_parts`, written out.
+        The hot path of the controller node (about 1.1 us at n = 2, 1.7 us at
+        n = 3): the same branches as :meth:`law_parts`, written out, with the
+        switch time read once and the output tuple built directly.
         """
         sched = self.schedule
         if sched is None:
             phase, mu = PHASE_ASYMPTOTIC, 0.0
             phi_n = self._pre.scalar(0.0, x, self.k, self.h_a, self.h_b)[1][-1]
-        elif t < sched.switch_time:
+        elif t < self._switch_time:
             phase, mu = PHASE_PRESCRIBED, sched.mu(t)
             phi_n = self._pre.scalar(mu, x, self.k, self.h_a, self.h_b)[1][-1]
         else:
             phase, mu = PHASE_POST, 0.0
             phi_n = self._post.scalar(0.0, x, self.k_post, self.h_a, self.h_b)[1][-1]
         u_raw = -phi_n - self._ax(x) if self._has_a else -phi_n
-        return ControlOutput(saturate(u_raw, self.u_max), phase, mu, u_raw)
+        u = saturate(u_raw, self.u_max) if self.u_max > 0.0 else u_raw
+        return _new_tuple(ControlOutput, (u, phase, mu, u_raw))
 
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states ``x`` of shape (n, N)."""

@@ -68,27 +68,28 @@ class PhaseSchedule:
         object.__setattr__(self, "tp", tp)
         object.__setattr__(self, "switch_before", sb)
         object.__setattr__(self, "freeze_before", fb)
+        # derived constants, read on every sample by the laws' hot paths
+        object.__setattr__(self, "_switch_time", tp - sb)
+        object.__setattr__(self, "_mu_cap", 1.0 / fb if fb > 0.0 else MU_HARD_CAP)
 
     @property
     def switch_time(self) -> float:
         """Time from which the post-tp law runs."""
-        return self.tp - self.switch_before
+        return self._switch_time
 
     @property
     def mu_cap(self) -> float:
         """Largest mu used before the switch."""
-        if self.freeze_before > 0.0:
-            return 1.0 / self.freeze_before
-        return MU_HARD_CAP
+        return self._mu_cap
 
     def phase(self, t: float) -> int:
         """:data:`PHASE_PRESCRIBED` before the switch time, else :data:`PHASE_POST`."""
-        return PHASE_PRESCRIBED if t < self.switch_time else PHASE_POST
+        return PHASE_PRESCRIBED if t < self._switch_time else PHASE_POST
 
     def mu(self, t: float) -> float:
         """mu = 1/(tp - t) at the guarded evaluation time, in (0, mu_cap]."""
         rest = self.tp - t
-        cap = self.mu_cap
+        cap = self._mu_cap
         if rest * cap <= 1.0:
             return cap
         return 1.0 / rest
