@@ -32,8 +32,6 @@ def _run_lockstep(ros, example: str, with_observer: bool = False, timeout: float
     return params, state, control, estimate
 
 
-
-
 def _matches(msgs: list, ref_t: np.ndarray, ref_v: np.ndarray, what: str):
     """Received samples equal pt_core's at the same sample times (to 1e-12 relative).
 
@@ -50,23 +48,30 @@ def _matches(msgs: list, ref_t: np.ndarray, ref_v: np.ndarray, what: str):
     return t, v
 
 
-def test_example1_lockstep_matches_pt_core(ros):
-    params, state, control, _ = _run_lockstep(ros, "example1_ntv")
+def _lockstep_equals_pt_core(ros, example: str, with_observer: bool = False):
+    """Run ``example`` in lockstep and check every received topic against simulate_sampled.
+
+    Returns the reference trajectory and the received ``(t, x)``, ``(tu, u)``.
+    """
+    params, state, control, estimate = _run_lockstep(ros, example, with_observer)
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
     t, x = _matches(state, ref.t, ref.x, "state")
-    _, u = _matches(control, ref.t, ref.u, "control")
+    tu, u = _matches(control, ref.t, ref.u, "control")
+    if with_observer:
+        _matches(estimate, ref.t, ref.xhat, "state_estimate")
+    return ref, (t, x), (tu, u)
+
+
+def test_example1_lockstep_matches_pt_core(ros):
+    _, (t, x), (_, u) = _lockstep_equals_pt_core(ros, "example1_ntv")
     i = np.nonzero(t < 6.0)[0][-1]
     assert np.linalg.norm(x[i]) < 1e-6
     assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 2.0
 
 
 def test_example2_output_feedback_three_processes(ros):
-    params, state, control, estimate = _run_lockstep(ros, "example2_output_feedback",
-                                                     with_observer=True)
-    ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    t, x = _matches(state, ref.t, ref.x, "state")
-    _, u = _matches(control, ref.t, ref.u, "control")
-    _matches(estimate, ref.t, ref.xhat, "state_estimate")
+    ref, (t, x), (_, u) = _lockstep_equals_pt_core(ros, "example2_output_feedback",
+                                                   with_observer=True)
     err = np.linalg.norm(ref.x - ref.xhat, axis=1)   # equal to the received samples
     i_T = np.nonzero(ref.t < 4.0)[0][-1]
     i_tp = np.nonzero(t < 6.0)[0][-1]
@@ -78,12 +83,8 @@ def test_example2_output_feedback_three_processes(ros):
 
 
 def test_example2_with_noise_stays_bounded(ros):
-    params, state, control, estimate = _run_lockstep(ros, "example2_output_feedback_noise",
-                                                     with_observer=True)
-    ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    t, x = _matches(state, ref.t, ref.x, "state")
-    _, u = _matches(control, ref.t, ref.u, "control")
-    _matches(estimate, ref.t, ref.xhat, "state_estimate")
+    ref, (t, x), (_, u) = _lockstep_equals_pt_core(ros, "example2_output_feedback_noise",
+                                                   with_observer=True)
     xhat = ref.xhat[np.searchsorted(ref.t, t)]
     after = t >= 6.0
     # 0.001 sin(3t) on y: state and estimate stay in a small neighbourhood after tp
@@ -93,10 +94,7 @@ def test_example2_with_noise_stays_bounded(ros):
 
 
 def test_example3_sliding_mode_holds_origin_under_disturbance(ros):
-    params, state, control, _ = _run_lockstep(ros, "example3_smc_tp2")
-    ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    t, x = _matches(state, ref.t, ref.x, "state")
-    tu, u = _matches(control, ref.t, ref.u, "control")
+    _, (t, x), (tu, u) = _lockstep_equals_pt_core(ros, "example3_smc_tp2")
     norm = np.linalg.norm(x, axis=1)
     assert norm[0] > 1.0
     assert np.max(norm[t >= 2.0]) < 1e-3          # at the origin after tp and kept there
