@@ -165,7 +165,7 @@ class CanonicalPlant:
         perform the same floating-point operations in the same order.
         """
         x = np.array(x, dtype=float)
-        if x.ndim == 1 and np.ndim(u) == 0:
+        if x.ndim == 1 and isinstance(u, (float, int)):
             return np.array(self._step_floats(x.tolist(), float(u), float(t0), float(dt)))
         hstep = dt / self.substeps
         t = t0

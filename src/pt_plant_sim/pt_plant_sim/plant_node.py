@@ -143,7 +143,7 @@ class PlantNode(Node):
     def _advance(self, u: float) -> None:
         self.u = u
         x = self.plant.step(self.x, u, self.t, self.dt)
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             # keep the last finite sample (never publish NaN/Inf) and stop the episode
             self.health.set_state(DiagnosticStatus.ERROR, f"state not finite after t = "
                                   f"{self.t} (u = {u}): episode stopped")
