@@ -1,6 +1,7 @@
 # pt_control: the two commands of README.md, and friends.
 #   make demo [EXAMPLE=1|1-guas|1-song|2|2-noise|3|3-tp3|3-tp4]   closed-loop demo (3 nodes, bag, plot)
 #   make test                                                      full test suite
+#   make bench        every benchmark, one table (docs/BENCHMARKS.md); make soak: 10-minute memory soak
 #   make golden       regenerate the golden bags in tests/data (only for an intended behaviour change)
 SHELL := /bin/bash
 VENV ?= $(CURDIR)/.venv
@@ -9,7 +10,7 @@ RUN := tools/with_env.sh $(VENV)
 STAMP := $(VENV)/.pt_control_installed
 SOURCES := $(shell find src -name '*.py' -o -name '*.xml' -o -name '*.yaml' -o -name '*.cfg' | sort)
 
-.PHONY: setup build demo test test-core bench golden clean
+.PHONY: setup build demo test test-core bench soak golden clean
 
 setup: $(STAMP)
 
@@ -33,6 +34,9 @@ test-core: build
 
 bench: build
 	$(RUN) python benchmarks/run.py
+
+soak: build
+	$(RUN) python benchmarks/bench_soak.py --minutes 10
 
 golden: build
 	$(RUN) python tools/make_golden_bags.py

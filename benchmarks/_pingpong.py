@@ -46,19 +46,23 @@ def main() -> None:
             pass
         return
     pub = node.create_publisher(Float64MultiArray, "ping", qos)
-    state = {"n": 0, "lat": []}
+    state = {"n": 0, "lat": [], "sent": 0.0, "resent": 0}
+
+    def send() -> None:
+        state["sent"] = time.perf_counter()
+        pub.publish(_msg(state["sent"]))
 
     def on_pong(msg: Float64MultiArray) -> None:
         state["lat"].append(time.perf_counter() - msg.data[0])
         state["n"] += 1
-        pub.publish(_msg(time.perf_counter()))
+        send()
 
     node.create_subscription(Float64MultiArray, "pong", on_pong, qos)
     while pub.get_subscription_count() == 0 or node.count_publishers("pong") == 0:
         ex.spin_once(timeout_sec=0.05)
     time.sleep(1.0)
     for _ in range(20):  # warm-up until the first answers come (a lost first ping is re-sent)
-        pub.publish(_msg(time.perf_counter()))
+        send()
         end = time.perf_counter() + 0.5
         while state["n"] == 0 and time.perf_counter() < end:
             ex.spin_once(timeout_sec=0.05)
@@ -67,12 +71,16 @@ def main() -> None:
     state["n"], state["lat"] = 0, []
     t0 = time.perf_counter()
     while time.perf_counter() - t0 < a.seconds:
-        ex.spin_once(timeout_sec=0.1)
+        ex.spin_once(timeout_sec=0.02)
+        if time.perf_counter() - state["sent"] > 0.05:   # best effort: a ping or pong was lost
+            state["resent"] += 1
+            send()
     el = time.perf_counter() - t0
     lat = sorted(state["lat"])
     print(json.dumps({"round_trips_per_s": state["n"] / el,
                       "rtt_p50_us": lat[len(lat) // 2] * 1e6 if lat else None,
-                      "rtt_p99_us": lat[int(len(lat) * 0.99)] * 1e6 if lat else None}))
+                      "rtt_p99_us": lat[int(len(lat) * 0.99)] * 1e6 if lat else None,
+                      "resent_after_50ms": state["resent"]}))
 
 
 if __name__ == "__main__":

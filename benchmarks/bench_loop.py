@@ -8,10 +8,13 @@ processes (the middleware's limit here), the state-feedback lockstep loop
 -> observer -> controller -> plant, Example 2), each with the
 SingleThreadedExecutor and the EventsExecutor (the nodes' ``executor``
 parameter), reliable QoS.  Also: real-time
-mode at 500 Hz and 1 kHz (plant timer jitter and missed periods from its
-/diagnostics, CPU per node), record_node throughput (two topics at 1-4 kHz
-each, messages lost), and resident memory of each node process against a
-bare rclpy node.  Needs the workspace built (make build).
+mode at 500 Hz and 1 kHz (plant timer jitter, missed periods and loop
+latency from its /diagnostics, CPU per node), with the default scheduling and
+with ``sched_priority: 50``, each against a bare rclpy timer in the same run;
+record_node throughput (two topics at 1-4 kHz each, messages lost), resident
+memory of each node process against a bare rclpy node, and (full run only) a
+2-minute memory soak (bench_soak.py; ``make soak`` runs 10 minutes).  Needs
+the workspace built (make build).
 """
 
 from __future__ import annotations
@@ -101,14 +104,14 @@ def _rss_mb(pid: int) -> float:
     return float("nan")
 
 
-def pingpong(seconds: float, executor: str) -> dict:
+def pingpong(seconds: float, executor: str, reliability: str = "reliable") -> dict:
     with tempfile.TemporaryDirectory() as d:
         w = World(Path(d))
         try:
-            w.start([sys.executable, str(ROOT / "benchmarks/_pingpong.py"), "pong",
-                     "--executor", executor], "pong")
+            qos = ["--executor", executor, "--reliability", reliability]
+            w.start([sys.executable, str(ROOT / "benchmarks/_pingpong.py"), "pong", *qos], "pong")
             out = subprocess.run([sys.executable, str(ROOT / "benchmarks/_pingpong.py"), "ping",
-                                  "--seconds", str(seconds), "--executor", executor],
+                                  "--seconds", str(seconds), *qos],
                                  env=w.env, capture_output=True, text=True, timeout=seconds + 60)
             return json.loads(out.stdout.strip().splitlines()[-1])
         finally:
@@ -131,7 +134,8 @@ def _plant_diagnostics(w: World) -> list:
     return got
 
 
-def lockstep(example: str, observer: bool, seconds: float, executor: str) -> dict:
+def lockstep(example: str, observer: bool, seconds: float, executor: str,
+             reliability: str = "reliable") -> dict:
     """Steps per second of the lockstep loop, from the plant's own /diagnostics (k and the
     stamp of two reports), so that no extra subscriber loads the loop."""
     from std_srvs.srv import Trigger
@@ -139,7 +143,8 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str) -> dic
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = _params(example, tmp, "p.yaml", {"executor": executor},
+            params = _params(example, tmp, "p.yaml",
+                             {"executor": executor, "qos.reliability": reliability},
                              {"duration": 1e6, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
             nodes = {"controller": w.start([_exe("pt_controller", "controller_node"), *ros], "c")}
@@ -239,6 +244,16 @@ def recorder(rate: float, seconds: float) -> dict:
             w.close()
 
 
+def bare_timer(rate: float, seconds: float, priority: int = 0) -> dict:
+    """The same timer statistics for a bare rclpy node whose timer does nothing."""
+    cmd = [sys.executable, str(ROOT / "benchmarks/_bare_timer.py"), "--rate", str(rate),
+           "--seconds", str(seconds), "--priority", str(priority)]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 60, check=True,
+                         env=dict(os.environ, ROS_DOMAIN_ID=str(random.randint(150, 199)),
+                                  ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"))
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def bare_node_rss() -> float:
     code = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('bare'); "
             "import sys; print('ready', flush=True); time.sleep(30)")
@@ -257,7 +272,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=8.0, help="measurement window per case")
     ap.add_argument("--json", action="store_true")
-    ap.add_argument("--quick", action="store_true", help="3 s windows, fewer cases")
+    ap.add_argument("--quick", action="store_true", help="3 s windows, fewer cases, no soak")
     a = ap.parse_args(argv)
     sec = 3.0 if a.quick else a.seconds
     out: dict = {"date": time.strftime("%Y-%m-%d %H:%M"), "load_avg": os.getloadavg()[0]}
@@ -273,11 +288,25 @@ def main(argv=None) -> int:
             r["ratio_to_pingpong_same_executor"] = r["steps_per_s"] / same
             r["ratio_to_fastest_pingpong"] = r["steps_per_s"] / best
             out[f"lockstep_{name}_{ex}"] = r
-    for rate in ([500.0] if a.quick else [500.0, 1000.0]):
-        out[f"realtime_{int(rate)}hz"] = realtime(rate, sec if a.quick else max(sec, 30.0))
+    # QoS: best-effort data topics, the fastest executor (a lost sample in lockstep waits
+    # for the plant's lockstep_timeout re-publish)
+    pp_be = pingpong(sec, "events", "best_effort")
+    out["pingpong_events_best_effort"] = pp_be
+    r = lockstep("example1_ntv.yaml", False, sec, "events", "best_effort")
+    r["ratio_to_pingpong_same_qos"] = r["steps_per_s"] / pp_be["round_trips_per_s"]
+    out["lockstep_ex1_events_best_effort"] = r
+    rt_sec = sec if a.quick else max(sec, 30.0)
+    for rate in ([1000.0] if a.quick else [500.0, 1000.0]):
+        out[f"realtime_{int(rate)}hz"] = realtime(rate, rt_sec)
+        out[f"bare_timer_{int(rate)}hz"] = bare_timer(rate, rt_sec)
+    out["realtime_1000hz_fifo50"] = realtime(1000.0, rt_sec, priority=50)
+    out["bare_timer_1000hz_fifo50"] = bare_timer(1000.0, rt_sec, priority=50)
     for rate in ([1000.0] if a.quick else [1000.0, 2000.0, 4000.0]):
         out[f"recorder_{int(rate)}hz_x2_topics"] = recorder(rate, 2.0 if a.quick else 5.0)
     out["bare_rclpy_node_rss_mb"] = bare_node_rss()
+    if not a.quick:
+        from bench_soak import soak
+        out["soak_120s"] = soak(120.0)
     if a.json:
         print(json.dumps(out, indent=2))
     else:
