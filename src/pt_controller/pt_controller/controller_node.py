@@ -28,7 +28,7 @@ from std_srvs.srv import Trigger
 from pt_core.config import build_controller
 from pt_core.schedule import PHASE_NAMES
 from pt_ros_common.health import Health
-from pt_ros_common.messages import field_labels, make_array
+from pt_ros_common.messages import ArrayPublisher, field_labels
 from pt_ros_common.node_main import run_node
 from pt_ros_common.parameters import NodeParameters
 from pt_ros_common.qos import STATUS_QOS, data_qos
@@ -54,8 +54,8 @@ class ControllerNode(Node):
         self.last_rx = 0.0
         self.stale = False
         qos = data_qos(v["qos.reliability"])
-        self.pub = self.create_publisher(Float64MultiArray, "control", qos)
-        self.status_pub = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
+        self.pub = ArrayPublisher(self, "control", ["t", "u"], qos)
+        self.status_pub = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)
         self.create_subscription(Float64MultiArray, self.topic, self._on_input, qos)
         self.create_service(Trigger, "~/reset", self._on_reset)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
@@ -112,8 +112,8 @@ class ControllerNode(Node):
             self.health.set_state(DiagnosticStatus.WARN,
                                   f"input older than {timeout} s: publishing {action} u = {u}")
         self.health.event("stale_input", f"no {self.topic} for > {timeout} s; u = {u} ({action})")
-        self.pub.publish(make_array(t, [u], ["t", "u"]))
-        self.status_pub.publish(make_array(t, [-1.0, 0.0, u, u, 0.0, 1.0], STATUS_LABELS))
+        self.pub.publish(t, [u])
+        self.status_pub.publish(t, [-1.0, 0.0, u, u, 0.0, 1.0])
 
     def _evaluate(self, t: float, x: list[float]) -> None:
         try:
@@ -132,10 +132,9 @@ class ControllerNode(Node):
             self.health.event("saturated", f"|u_raw| = {abs(out.u_raw):.6g} > u_max")
         self.last_t = t
         self.last_out = out
-        self.pub.publish(make_array(t, [u], ["t", "u"]))
-        self.status_pub.publish(make_array(
-            t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0],
-            STATUS_LABELS))
+        self.pub.publish(t, [u])
+        self.status_pub.publish(
+            t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0])
 
     def _diag_values(self):
         out = self.last_out

@@ -28,7 +28,7 @@ from std_srvs.srv import Trigger
 
 from pt_core.config import build_observer
 from pt_ros_common.health import Health
-from pt_ros_common.messages import field_labels, make_array
+from pt_ros_common.messages import ArrayPublisher, field_labels
 from pt_ros_common.node_main import run_node
 from pt_ros_common.parameters import NodeParameters
 from pt_ros_common.qos import STATUS_QOS, data_qos
@@ -49,8 +49,8 @@ class ObserverNode(Node):
         self.labels = field_labels("xhat", v["order"])
         self.health = Health(self, self._diag_values)
         qos = data_qos(v["qos.reliability"])
-        self.pub = self.create_publisher(Float64MultiArray, "state_estimate", qos)
-        self.status_pub = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
+        self.pub = ArrayPublisher(self, "state_estimate", self.labels, qos)
+        self.status_pub = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)
         self.create_subscription(Float64MultiArray, "output", self._on_output, qos)
         self.create_subscription(Float64MultiArray, "control", self._on_control, qos)
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -175,10 +175,10 @@ class ObserverNode(Node):
 
     def _publish(self, t: float) -> None:
         xhat = self.obs.xhat.tolist()
-        self.pub.publish(make_array(t, xhat, self.labels))
-        phase = 0.0 if self.obs.phase(t) == "prescribed_time" else 1.0
-        self.status_pub.publish(make_array(t, [phase, float(self.obs.gains(t)[0])],
-                                           STATUS_LABELS))
+        self.pub.publish(t, xhat)
+        if self.status_pub.has_subscribers():
+            phase = 0.0 if self.obs.phase(t) == "prescribed_time" else 1.0
+            self.status_pub.publish(t, [phase, float(self.obs.gains(t)[0])])
 
     def _diag_values(self):
         t = self.t_prev

@@ -37,7 +37,7 @@ from std_srvs.srv import Trigger
 from pt_core.config import build_plant
 from pt_core.simulate import sample_time
 from pt_ros_common.health import DurationHistogram, Health, TimerStats
-from pt_ros_common.messages import field_labels, make_array
+from pt_ros_common.messages import ArrayPublisher, field_labels
 from pt_ros_common.node_main import run_node
 from pt_ros_common.parameters import NodeParameters
 from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos
@@ -61,9 +61,9 @@ class PlantNode(Node):
         self.state_labels = field_labels("x", self.n)
         self.health = Health(self, self._diag_values)
         qos = data_qos(v["qos.reliability"])
-        self.pub_state = self.create_publisher(Float64MultiArray, "state", qos)
-        self.pub_output = self.create_publisher(Float64MultiArray, "output", qos)
-        self.pub_status = self.create_publisher(Float64MultiArray, "~/status", STATUS_QOS)
+        self.pub_state = ArrayPublisher(self, "state", self.state_labels, qos)
+        self.pub_output = ArrayPublisher(self, "output", ["t", "y"], qos)
+        self.pub_status = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)
         self.pub_clock = (self.create_publisher(ClockMsg, "/clock", DATA_QOS)
                           if v["publish_clock"] else None)
         self.create_subscription(Float64MultiArray, "control", self._on_control, qos)
@@ -125,19 +125,17 @@ class PlantNode(Node):
         # the topic the loop waits for goes first (state, or output when only an observer
         # listens, see _ready): the others are then off the loop's critical path
         y = self.plant.output(self.x, self.k, t)
-        state = make_array(t, self.x.tolist(), self.state_labels)
-        output = make_array(t, [y], ["t", "y"])
+        x = self.x.tolist()
         self._sent[self.k % SENT_RING] = (self.k, time.monotonic())
         if self.output_first:
-            self.pub_output.publish(output)
-            self.pub_state.publish(state)
+            self.pub_output.publish(t, [y])
+            self.pub_state.publish(t, x)
         else:
-            self.pub_state.publish(state)
-            self.pub_output.publish(output)
-        if self.pub_clock is not None:
+            self.pub_state.publish(t, x)
+            self.pub_output.publish(t, [y])
+        if self.pub_clock is not None and self.pub_clock.get_subscription_count():
             self.pub_clock.publish(ClockMsg(clock=Time(nanoseconds=round(t * 1e9)).to_msg()))
-        self.pub_status.publish(make_array(
-            t, [float(self.k), float(self.done), self.u, float(self.stale)], STATUS_LABELS))
+        self.pub_status.publish(t, [float(self.k), float(self.done), self.u, float(self.stale)])
         self.last_publish = time.monotonic()
 
     def _advance(self, u: float) -> None:

@@ -16,11 +16,12 @@ field is which without knowing the publisher's parameters.
 from __future__ import annotations
 
 import math
+from array import array
 from typing import Sequence
 
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
-__all__ = ["field_labels", "make_array", "parse_array", "MalformedMessage"]
+__all__ = ["field_labels", "make_array", "parse_array", "MalformedMessage", "ArrayPublisher"]
 
 
 class MalformedMessage(ValueError):
@@ -45,6 +46,45 @@ def make_array(t: float, values: Sequence[float], labels: Sequence[str]) -> Floa
         raise ValueError(f"labels {list(labels)} do not match {len(data)} data fields")
     dim = MultiArrayDimension(label=",".join(labels), size=len(data), stride=len(data))
     return Float64MultiArray(layout=MultiArrayLayout(dim=[dim], data_offset=0), data=data)
+
+
+class ArrayPublisher:
+    """Publisher of one topic of the convention, with fixed labels (the nodes' outputs).
+
+    Builds the layout once, and skips building and publishing a sample while
+    no subscription is matched (a volatile topic delivers it to nobody):
+    about 8 us saved per unwatched topic and sample, a few percent of a
+    lockstep step.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    topic : str
+    labels : sequence of str
+        ``["t", ...]``: the first field is the sample time.
+    qos : rclpy.qos.QoSProfile
+    """
+
+    def __init__(self, node, topic: str, labels: Sequence[str], qos) -> None:
+        self.labels = list(labels)
+        self.publisher = node.create_publisher(Float64MultiArray, topic, qos)
+        self._layout = make_array(0.0, [0.0] * (len(self.labels) - 1), self.labels).layout
+
+    def has_subscribers(self) -> bool:
+        """Whether a subscription is matched (worth computing a costly value for)."""
+        return self.publisher.get_subscription_count() > 0
+
+    def publish(self, t: float, values: Sequence[float]) -> bool:
+        """Publish sample ``(t, values)``; False when nobody listens (nothing built)."""
+        if len(values) + 1 != len(self.labels):
+            raise ValueError(f"labels {self.labels} do not match {len(values) + 1} data fields")
+        if not self.publisher.get_subscription_count():
+            return False
+        msg = Float64MultiArray()
+        msg.layout = self._layout
+        msg.data = array("d", [t, *values])
+        self.publisher.publish(msg)
+        return True
 
 
 def parse_array(msg: Float64MultiArray, labels: Sequence[str]) -> tuple[float, list[float]]:

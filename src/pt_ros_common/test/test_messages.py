@@ -38,3 +38,37 @@ def test_make_array_rejects_label_mismatch():
     with pytest.raises(ValueError):
         make_array(0.0, [1.0], ["t", "x1", "x2"])
     assert isinstance(make_array(0.0, [], ["t"]), Float64MultiArray)
+
+
+def test_array_publisher_builds_the_convention_and_skips_unwatched_topics():
+    """ArrayPublisher's message equals make_array's; nothing is built while nobody listens."""
+    import rclpy
+    from rclpy.qos import QoSProfile
+
+    from pt_ros_common.messages import ArrayPublisher
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=230)
+    try:
+        node = rclpy.create_node("array_publisher_test", context=ctx)
+        labels = field_labels("x", 2)
+        pub = ArrayPublisher(node, "arrays", labels, QoSProfile(depth=10))
+        assert not pub.has_subscribers() and pub.publish(0.5, [1.0, 2.0]) is False
+        got = []
+        node.create_subscription(Float64MultiArray, "arrays", got.append, QoSProfile(depth=10))
+        assert pub.has_subscribers()   # same participant: matched at once
+        assert pub.publish(0.5, [1.0, -2.0]) is True
+        with pytest.raises(ValueError, match="labels"):
+            pub.publish(0.6, [1.0])
+        ex = rclpy.executors.SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        for _ in range(50):
+            if got:
+                break
+            ex.spin_once(timeout_sec=0.1)
+        assert len(got) == 1
+        assert got[0] == make_array(0.5, [1.0, -2.0], labels)
+        assert parse_array(got[0], labels) == (0.5, [1.0, -2.0])
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
