@@ -268,6 +268,15 @@ def bare_node_rss() -> float:
         p.wait()
 
 
+def report(out: dict, as_json: bool) -> None:
+    """Print the figures: one JSON object, or one ``key: value`` line each."""
+    if as_json:
+        print(json.dumps(out, indent=2))
+    else:
+        for k, v in out.items():
+            print(f"{k}: {v}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=8.0, help="measurement window per case")
@@ -307,11 +316,7 @@ def main(argv=None) -> int:
     if not a.quick:
         from bench_soak import soak
         out["soak_120s"] = soak(120.0)
-    if a.json:
-        print(json.dumps(out, indent=2))
-    else:
-        for k, v in out.items():
-            print(f"{k}: {v}")
+    report(out, a.json)
     return 0
 
 

@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_loop import ROOT, World, _exe, _params, _plant_diagnostics, _rss_mb  # noqa: E402
+from bench_loop import (ROOT, World, _exe, _params, _plant_diagnostics,  # noqa: E402
+                        _rss_mb, report)
 
 WARMUP_S = 20.0
 BARE_NODE = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('bare'); "
@@ -109,11 +110,7 @@ def main(argv=None) -> int:
     out = {"date": time.strftime("%Y-%m-%d %H:%M"), "load_avg_start": os.getloadavg()[0]}
     out.update(soak(a.minutes * 60.0, every=a.every))
     out["load_avg_end"] = os.getloadavg()[0]
-    if a.json:
-        print(json.dumps(out, indent=2))
-    else:
-        for k, v in out.items():
-            print(f"{k}: {v}")
+    report(out, a.json)
     return 0
 
 
