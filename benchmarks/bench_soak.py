@@ -19,10 +19,8 @@ Targets (issue 6): each node at most 1.5x the bare node, growth under 5 MB in
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import signal
-import subprocess
 import sys
 import tempfile
 import time
