@@ -117,7 +117,7 @@ COMMON = [
               read_only=True, choices=("reliable", "best_effort")),
     ParamSpec("executor", "string", "events",
               "rclpy executor spinning the node: events (rclpy.experimental.EventsExecutor, "
-              "about 2x the lockstep rate of the other; see docs/BENCHMARKS.md) | "
+              "1.3-1.5x the lockstep rate of the other; see docs/BENCHMARKS.md) | "
               "single_threaded (SingleThreadedExecutor).",
               read_only=True, choices=("events", "single_threaded")),
     ParamSpec("sched_priority", "int", 0,
