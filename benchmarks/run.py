@@ -4,7 +4,11 @@
     python benchmarks/run.py --quick --json
 
 Benchmarks are not tests: they measure on a shared, noisy machine and report
-ratios measured in the same run (see docs/BENCHMARKS.md).
+ratios measured in the same run (see docs/BENCHMARKS.md).  The table has one
+row per headline figure: its value, the reference measured in the same run,
+their ratio, and the target of issue 6 where there is one.  The JSON object
+holds every figure of both scripts (``laws``, ``loop``) and the same rows
+(``summary``).
 """
 
 from __future__ import annotations
@@ -25,19 +29,126 @@ def _run(script: str, quick: bool) -> dict:
     return json.loads(text[text.index("{"):])
 
 
+def _row(figure: str, value: float, unit: str, reference: str = "", ref_value=None,
+         target: str = "", met=None) -> dict:
+    ratio = value / ref_value if ref_value else None
+    return {"figure": figure, "value": value, "unit": unit, "reference": reference,
+            "reference_value": ref_value, "ratio": ratio, "target": target, "met": met}
+
+
+def summary_rows(result: dict) -> list[dict]:
+    """The headline figures of a run of both scripts, with references and targets."""
+    rows = []
+    laws, loop = result["laws"], result["loop"]
+    sympy = {s["n"]: s for s in laws["sympy"]}
+    for n in (2, 3, 5, 8, 10):
+        law = laws["laws"].get(str(n))
+        if law is None:
+            continue
+        us = law["ntv"]["us"]
+        ref = sympy.get(n)
+        target, met = "", None
+        if n == 3:
+            target, met = "<= 5 us", us <= 5.0
+        elif n == 10:
+            target, met = "< 300 us", us < 300.0
+        if ref:
+            target += (", " if target else "") + "ratio < 1"
+            met = (met is not False) and ref["ratio"] < 1.0
+            rows.append(_row(f"NTV law n={n} (interleaved)", ref["ours_us"], "us",
+                             "sympy phi_n, lambdified", ref["sympy_us"], target, met))
+        else:
+            rows.append(_row(f"NTV law n={n}", us, "us", target=target, met=met))
+        rows.append(_row(f"SMC law n={n}", law["smc"]["us"], "us"))
+        rows.append(_row(f"observer step n={n}", law["observer"]["us"], "us"))
+    if "10" in laws["laws"]:
+        s = laws["laws"]["10"]["setup_ntv_cold"]["s"]
+        rows.append(_row("NTV set-up n=10", s, "s", target="< 1 s", met=s < 1.0))
+    g = laws["growth"]["ntv"]
+    rows.append(_row("growth of the NTV law in n", g, "exponent", target="<= 3", met=g <= 3.0))
+    b = laws["batch"]
+    rows.append(_row(f"batch, {b['n_traj']} trajectories", b["batch_traj_steps_per_s"],
+                     "traj-steps/s", "single runs", b["single_traj_steps_per_s"]))
+    for ex in ("events", "single_threaded"):
+        pp = loop[f"pingpong_{ex}"]["round_trips_per_s"]
+        for case, what in (("ex1", "Example 1"), ("ex2", "Example 2")):
+            r = loop[f"lockstep_{case}_{ex}"]["steps_per_s"]
+            tgt = ">= 0.6" if (case, ex) == ("ex1", "events") else ""
+            rows.append(_row(f"lockstep {what}, {ex}", r, "steps/s", f"ping-pong, {ex}", pp, tgt,
+                             r / pp >= 0.6 if tgt else None))
+    if "lockstep_ex1_events_best_effort" in loop:
+        pp = loop["pingpong_events_best_effort"]["round_trips_per_s"]
+        r = loop["lockstep_ex1_events_best_effort"]["steps_per_s"]
+        rows.append(_row("lockstep Example 1, events, best effort", r, "steps/s",
+                         "ping-pong, best effort", pp))
+    for key in ("realtime_500hz", "realtime_1000hz", "realtime_1000hz_fifo50"):
+        bare = key.replace("realtime", "bare_timer")
+        if key not in loop or "jitter_p99_ms" not in loop[key]:
+            continue
+        r, ref = loop[key], loop.get(bare, {})
+        kilo = key.startswith("realtime_1000hz")
+        rows.append(_row(f"{key} jitter p99", r["jitter_p99_ms"], "ms", f"{bare} p99",
+                         ref.get("jitter_p99_ms"), "< 0.3 ms" if kilo else "",
+                         r["jitter_p99_ms"] < 0.3 if kilo else None))
+        rows.append(_row(f"{key} missed periods", 100.0 * r["missed_fraction"], "%",
+                         f"{bare} missed", 100.0 * ref["missed_fraction"] if ref else None,
+                         "< 0.5 %" if kilo else "", r["missed_fraction"] < 0.005 if kilo else None))
+        for q in ("p50", "p99"):
+            if f"latency.{q}_ms" in r:
+                rows.append(_row(f"{key} latency {q}", r[f"latency.{q}_ms"], "ms"))
+    for key in sorted(k for k in loop if k.startswith("recorder_")):
+        rec = loop[key]
+        rows.append(_row(f"{key} lost", rec["lost"], "messages", target="0",
+                         met=rec["lost"] == 0))
+    bare = loop["bare_rclpy_node_rss_mb"]
+    for node in ("plant", "controller", "observer"):
+        rss = loop["lockstep_ex2_events"][f"rss_mb_{node}"]
+        rows.append(_row(f"RSS {node} after start-up", rss, "MB", "bare rclpy node", bare,
+                         "ratio <= 1.5", rss / bare <= 1.5))
+    soak = loop.get("soak_120s")
+    if soak:
+        for node in ("plant", "controller", "recorder"):
+            gr = soak[node]["growth_mb"]
+            rows.append(_row(f"soak 120 s: {node} RSS growth", gr, "MB",
+                             target="slope < 5 MB / 10 min",
+                             met=soak[node]["slope_mb_per_10min"] < 5.0))
+        rows.append(_row("soak 120 s: state samples lost by the recorder",
+                         soak["state_samples_lost"], "samples", target="0",
+                         met=soak["state_samples_lost"] == 0))
+    return rows
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "met" if v else "MISSED"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.4g}"
+
+
+def print_table(rows: list[dict]) -> None:
+    """One fixed-width table of the summary rows."""
+    head = ["figure", "value", "unit", "reference", "ref. value", "ratio", "target", "status"]
+    body = [[r["figure"], _fmt(r["value"]), r["unit"], r["reference"], _fmt(r["reference_value"]),
+             _fmt(r["ratio"]), r["target"], _fmt(r["met"])] for r in rows]
+    widths = [max(len(x) for x in col) for col in zip(head, *body)]
+    for line in [head, ["-" * w for w in widths], *body]:
+        print("  ".join(x.ljust(w) for x, w in zip(line, widths)).rstrip())
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
     result = {"laws": _run("bench_laws.py", a.quick), "loop": _run("bench_loop.py", a.quick)}
+    result["summary"] = summary_rows(result)
     if a.json:
         print(json.dumps(result, indent=2))
-        return 0
-    for part, figures in result.items():
-        print(f"== {part}")
-        for key, val in figures.items():
-            print(f"{key}: {val}")
+    else:
+        print_table(result["summary"])
     return 0
 
 
