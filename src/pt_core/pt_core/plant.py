@@ -12,9 +12,8 @@ control held (zero-order hold), exactly as the ROS plant node does: both call
 
 from __future__ import annotations
 
-from typing import Sequence
-
 import math
+from typing import Sequence
 
 import numpy as np
 

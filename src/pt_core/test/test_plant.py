@@ -201,14 +201,13 @@ _DISTURBANCES = [
 ]
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 6])
-@pytest.mark.parametrize("dist", range(len(_DISTURBANCES)))
+@pytest.mark.parametrize("n,dist", [(n, d) for n in (1, 2, 3, 6) for d in range(3)
+                                    if not (n == 1 and _DISTURBANCES[d].kind == "example3")])
 def test_one_state_fast_path_matches_the_numpy_batch_path(n, dist, seed):
     """step() of one state runs on plain floats, of a batch on numpy: two implementations of
-    the same RK4 that must agree to round-off for any a, disturbance and substeps."""
+    the same RK4 that must agree to round-off for any a, disturbance and substeps
+    (example3 needs n >= 2)."""
     d = _DISTURBANCES[dist]
-    if d.kind == "example3" and n < 2:
-        pytest.skip("example3 needs n >= 2")
     rng = np.random.default_rng(seed + 10 * n + dist)
     for substeps in (1, 4):
         plant = CanonicalPlant(rng.uniform(-2, 1, n), disturbance=d, substeps=substeps)

@@ -22,6 +22,7 @@ timer advances the plant with the latest control received.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Optional
 
@@ -141,7 +142,7 @@ class PlantNode(Node):
     def _advance(self, u: float) -> None:
         self.u = u
         x = self.plant.step(self.x, u, self.t, self.dt)
-        if not np.isfinite(x).all():
+        if not all(map(math.isfinite, x.tolist())):
             # keep the last finite sample (never publish NaN/Inf) and stop the episode
             self.health.set_state(DiagnosticStatus.ERROR, f"state not finite after t = "
                                   f"{self.t} (u = {u}): episode stopped")

@@ -130,14 +130,12 @@ class DurationHistogram:
     def reset(self) -> None:
         """Forget every value."""
         self.count = 0
-        self.total = 0.0
         self.max = 0.0
         self._hist = array("q", bytes(8 * self.BINS))
 
     def add(self, seconds: float) -> None:
         """Record one duration (s, >= 0)."""
         self.count += 1
-        self.total += seconds
         if seconds > self.max:
             self.max = seconds
         i = int(seconds / self.BIN_S)
