@@ -78,6 +78,7 @@ def soak(seconds: float, rate: float = 1000.0, every: float = 5.0) -> dict:
             recorded = {k.lstrip("/"): v[1] for k, v in bag_topics(tmp / "bag").items()}
             ks = np.unique(np.round(read_array(tmp / "bag", "state").t * rate).astype(np.int64))
             out: dict = {"seconds": seconds, "rate_hz": rate, "samples_at_last_report": k_end,
+                         "rss_series_s": [round(v, 2) for v in times],
                          "recorded": recorded, "bag_mb": sum(
                              f.stat().st_size for f in (tmp / "bag").iterdir()) / 2**20,
                          # every state sample k = 0..last must be in the bag: a gap is a loss
@@ -89,7 +90,8 @@ def soak(seconds: float, rate: float = 1000.0, every: float = 5.0) -> dict:
             for n, rss in series.items():
                 r = np.asarray(rss)
                 slope = np.polyfit(t[after], r[after], 1)[0] if after.sum() > 2 else float("nan")
-                out[n] = {"rss_start_mb": float(r[after][0]), "rss_end_mb": float(r[-1]),
+                out[n] = {"rss_series_mb": [round(float(v), 3) for v in r],
+                          "rss_start_mb": float(r[after][0]), "rss_end_mb": float(r[-1]),
                           "rss_max_mb": float(r.max()),
                           "growth_mb": float(r[-1] - r[after][0]),
                           "slope_mb_per_10min": float(slope * 600.0),
