@@ -149,7 +149,8 @@ PLANT = COMMON + [
               "Lockstep: re-publish the current sample if no control came within this many "
               "wall-clock seconds.", lo=0.001, hi=3600.0),
     ParamSpec("publish_clock", "bool", True,
-              "Publish /clock (rosgraph_msgs/Clock) at every sample, for use_sim_time.",
+              "Publish /clock (rosgraph_msgs/Clock) at every sample while a subscriber is "
+              "matched, for use_sim_time.",
               read_only=True),
     ParamSpec("disturbance.type", "string", "none",
               "Matched disturbance d(x, t): none | example3 (Ex. 3's F) | sinusoids.",
