@@ -2,8 +2,9 @@
 
 Each data topic is a ``std_msgs/msg/Float64MultiArray`` with
 
-* ``data[0]`` = the sample time ``t`` in seconds since the episode start, on
-  the ROS clock of the publisher (sim time when ``use_sim_time`` is set);
+* ``data[0]`` = the sample time ``t = k / rate_hz`` in seconds since the
+  episode start (simulated time, independent of the publisher's ROS clock;
+  the plant also publishes it on ``/clock``);
 * ``data[1:]`` = the values of that sample;
 * ``layout.dim`` = one ``MultiArrayDimension`` whose ``label`` names the
   fields comma-separated (``"t,x1,x2,x3"``), ``size`` = ``stride`` =
