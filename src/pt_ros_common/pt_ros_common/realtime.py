@@ -25,12 +25,18 @@ def set_fifo_priority(priority: int) -> tuple[int, str | None]:
         raise ValueError(f"sched_priority: {priority} is not in 1..99")
     param = os.sched_param(int(priority))
     changed = 0
-    for tid in sorted(int(t) for t in os.listdir("/proc/self/task")):
-        try:
-            os.sched_setscheduler(tid, os.SCHED_FIFO, param)
-            changed += 1
-        except ProcessLookupError:
-            continue   # the thread ended meanwhile
-        except OSError as exc:
-            return changed, f"SCHED_FIFO {priority} refused: {exc.strerror} (needs CAP_SYS_NICE)"
-    return changed, None
+    done: set[int] = set()
+    while True:   # again until no thread is new: one may start while the others are moved
+        new = {int(t) for t in os.listdir("/proc/self/task")} - done
+        if not new:
+            return changed, None
+        for tid in sorted(new):
+            done.add(tid)
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, param)
+                changed += 1
+            except ProcessLookupError:
+                continue   # the thread ended meanwhile
+            except OSError as exc:
+                return changed, (f"SCHED_FIFO {priority} refused: {exc.strerror} "
+                                 "(needs CAP_SYS_NICE)")
