@@ -119,6 +119,24 @@ def test_bad_parameter_file_exits_nonzero_with_message(ros, change, words):
         assert w in out, out
 
 
+def test_rclpy_own_parameters_in_the_file_are_accepted(ros):
+    """A file may set the parameters rclpy declares itself (pt_core.params.is_ros_own): the
+    node starts, as pt-sim reading the same file does, and rclpy applies them."""
+    from pt_core.config import ClosedLoopConfig
+    params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "ros_own.yaml",
+                            controller={"use_sim_time": False,
+                                        "start_type_description_service": False,
+                                        "qos_overrides./control.publisher.depth": 10})
+    assert ClosedLoopConfig.from_file(str(params)).controller["ntv.k"] == 6.0
+    proc = ros.start("pt_controller", "controller_node", params)
+    client = AsyncParameterClient(ros.node, "controller")
+    ros.spin_until(lambda: client.services_are_ready(), 30.0, "parameter services")
+    fut = client.get_parameters(["start_type_description_service"])
+    ros.spin_until(fut.done, 20.0, "parameter service answer")
+    assert fut.result().values[0].bool_value is False
+    assert proc.poll() is None
+
+
 def test_sched_priority_puts_every_thread_of_the_node_under_fifo(ros):
     """``sched_priority: 10`` moves all threads of the process (DDS ones included) to
     SCHED_FIFO; where the kernel refuses, the node warns, keeps running and changes nothing."""

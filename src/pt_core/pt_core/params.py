@@ -30,7 +30,7 @@ from typing import Any, Mapping
 import yaml
 
 __all__ = ["ParamSpec", "NODE_SPECS", "NODES", "load_params_file", "parse_params",
-           "resolve_params", "flatten"]
+           "resolve_params", "flatten", "is_ros_own"]
 
 Default = Any  # a value, or a callable of the order n giving it
 
@@ -265,6 +265,12 @@ NODES = tuple(NODE_SPECS)
 ROS_OWN = frozenset({"use_sim_time", "start_type_description_service"})
 
 
+def is_ros_own(name: str) -> bool:
+    """Whether ``name`` is a parameter of rclpy itself (:data:`ROS_OWN`, ``qos_overrides.*``),
+    not of a pt_control node: allowed in a parameter file, never a pt_core value."""
+    return name in ROS_OWN or name.startswith("qos_overrides.")
+
+
 def flatten(d: Mapping, prefix: str = "") -> dict[str, Any]:
     """Flatten nested maps to dotted names, as rcl's YAML parser does."""
     out: dict[str, Any] = {}
@@ -298,7 +304,7 @@ def parse_params(doc: Mapping) -> dict[str, dict[str, Any]]:
             raise ValueError(f"parameter file: {key}.ros__parameters must be a map")
         sections.setdefault(_node_key(str(key)), {}).update(flatten(params))
     for params in sections.values():  # parameters rclpy itself declares
-        for name in [k for k in params if k in ROS_OWN or k.startswith("qos_overrides.")]:
+        for name in [k for k in params if is_ros_own(k)]:
             del params[name]
     common = sections.pop("/**", {})
     return {node: {**common, **sections.get(node, {})} for node in NODES}

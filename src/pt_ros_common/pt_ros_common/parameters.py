@@ -17,7 +17,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from pt_core.params import NODE_SPECS, ParamSpec, resolve_params
+from pt_core.params import NODE_SPECS, ParamSpec, is_ros_own, resolve_params
 
 __all__ = ["NodeParameters", "descriptor_of", "BadParameterFile"]
 
@@ -91,9 +91,9 @@ class NodeParameters:
                                        descriptor_of(spec))
         except Exception as exc:  # rclpy raises several exception types here
             raise BadParameterFile(f"{node.get_name()}: invalid parameter: {exc}") from None
-        unknown = sorted(set(node._parameter_overrides) - {s.name for s in specs}
-                         - {"use_sim_time", "qos_overrides"}
-                         - {p for p in node._parameter_overrides if p.startswith("qos_overrides.")})
+        names = {s.name for s in specs}
+        unknown = sorted(p for p in node._parameter_overrides
+                         if p not in names and not is_ros_own(p))
         if unknown:
             raise BadParameterFile(f"{node.get_name()}: unknown parameter(s) {unknown} "
                                    f"(see README, 'Parameters')")
