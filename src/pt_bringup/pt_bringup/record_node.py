@@ -126,6 +126,16 @@ def import_message_type(msgtype: str) -> type:
     return getattr(module, parts[2])
 
 
+def keep_last_qos(reliable: bool, transient: bool, depth: int) -> QoSProfile:
+    """A keep-last profile: reliable or best effort, transient local or volatile."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE,
+    )
+
+
 def adapt_request_qos(endpoint_profiles: Iterable[Any], depth: int = QUEUE_DEPTH) -> QoSProfile:
     """Return a subscription QoS compatible with all given publisher profiles.
 
@@ -139,12 +149,7 @@ def adapt_request_qos(endpoint_profiles: Iterable[Any], depth: int = QUEUE_DEPTH
     transient = bool(profiles) and all(
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles
     )
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE,
-    )
+    return keep_last_qos(reliable, transient, depth)
 
 
 class RecordNode(Node):

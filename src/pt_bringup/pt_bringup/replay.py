@@ -49,7 +49,7 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
 
@@ -60,7 +60,8 @@ from pt_bringup.bag_io import (
     jazzy_typestore,
     resolve_topic,
 )
-from pt_bringup.record_node import adapt_request_qos, import_message_type, split_ros_args
+from pt_bringup.record_node import (adapt_request_qos, import_message_type, keep_last_qos,
+                                    split_ros_args)
 
 __all__ = ["ReplayError", "LockstepTimeout", "parse_args", "parse_remaps", "main"]
 
@@ -145,12 +146,7 @@ def _publisher_qos(offered: Sequence[Any]) -> QoSProfile:
     transient = bool(offered) and all(
         q.durability == QosDurability.TRANSIENT_LOCAL for q in offered
     )
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=QUEUE_DEPTH,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE,
-    )
+    return keep_last_qos(reliable, transient, QUEUE_DEPTH)
 
 
 def _sample_time(msgtype: str, raw: bytes) -> float | None:
