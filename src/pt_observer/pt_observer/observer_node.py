@@ -64,6 +64,7 @@ class ObserverNode(Node):
 
     def _new_episode(self) -> None:
         self.obs.reset()
+        self.xhat: list[float] = self.obs.xhat.tolist()   # the estimate at t_prev
         self.t_prev: Optional[float] = None
         self.y_prev = 0.0
         self.pending: Optional[tuple[float, float]] = None   # newest output not yet used
@@ -78,6 +79,7 @@ class ObserverNode(Node):
         xhat = self.obs.xhat.copy()
         self.obs = built
         self.obs.reset(xhat)  # keep the running estimate across a tuning change
+        self.xhat = self.obs.xhat.tolist()
         self.health.event("parameters", "observer rebuilt, estimate kept")
 
     def _on_reset(self, request, response):
@@ -153,7 +155,6 @@ class ObserverNode(Node):
 
     def _step(self, u: float) -> None:
         t, y = self.pending
-        before = self.obs.xhat
         try:
             xhat = self.obs.step(self.t_prev, t - self.t_prev, u, self.y_prev, y)
         except Exception as exc:  # never let an input take the node down
@@ -163,19 +164,19 @@ class ObserverNode(Node):
         if not all(math.isfinite(v) for v in xhat):
             # gains too large for the sample period (guard.freeze_before too small): keep the
             # last finite estimate, never publish NaN/Inf, and say so
-            self.obs.reset(before)
+            self.obs.reset(self.xhat)
             self.health.set_state(DiagnosticStatus.ERROR, f"estimate not finite after t = {t}"
                                   " (raise guard.freeze_before): not published")
             self.health.event("estimate_not_finite", f"step to t = {t}")
             self.pending = None
             return
         self.t_prev, self.y_prev = t, y
+        self.xhat = xhat.tolist()
         self.pending = None
         self._publish(t)
 
     def _publish(self, t: float) -> None:
-        xhat = self.obs.xhat.tolist()
-        self.pub.publish(t, xhat)
+        self.pub.publish(t, self.xhat)
         if self.status_pub.has_subscribers():
             phase = 0.0 if self.obs.phase(t) == "prescribed_time" else 1.0
             self.status_pub.publish(t, [phase, float(self.obs.gains(t)[0])])
@@ -183,7 +184,7 @@ class ObserverNode(Node):
     def _diag_values(self):
         t = self.t_prev
         return [("t", t), ("phase", self.obs.phase(t) if t is not None else None),
-                ("xhat", self.obs.xhat.tolist())]
+                ("xhat", self.xhat)]
 
 
 def main(argv=None) -> int:
