@@ -23,13 +23,19 @@ import numpy as np
 
 from .config import ClosedLoopConfig, build_controller, build_observer, build_plant
 
-__all__ = ["sample_time", "Trajectory", "simulate_sampled", "simulate_continuous",
-           "simulate_batch"]
+__all__ = ["sample_time", "sample_index", "Trajectory", "simulate_sampled",
+           "simulate_continuous", "simulate_batch"]
 
 
 def sample_time(k: int, rate_hz: float) -> float:
     """Time of sample k: ``k / rate_hz`` (computed this way everywhere)."""
     return k / rate_hz
+
+
+def sample_index(t: float, rate_hz: float) -> int:
+    """The sample k taken at time t (:func:`sample_time` inverted); for a duration, the
+    number of sample periods it spans, i.e. the index of the episode's last sample."""
+    return int(round(t * rate_hz))
 
 
 @dataclass
@@ -61,10 +67,6 @@ class Trajectory:
     mu: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def _steps(duration: float, rate_hz: float) -> int:
-    return int(round(duration * rate_hz))
-
-
 def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None) -> Trajectory:
     """Run the sampled-data loop of ``cfg`` for ``duration`` (default: plant ``duration``)."""
     plant, x = build_plant(cfg.plant)
@@ -72,7 +74,7 @@ def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None) -> Tr
     obs = build_observer(cfg.observer) if cfg.uses_observer else None
     rate = cfg.plant["rate_hz"]
     dt = 1.0 / rate
-    steps = _steps(cfg.plant["duration"] if duration is None else duration, rate)
+    steps = sample_index(cfg.plant["duration"] if duration is None else duration, rate)
     n = plant.n
     T = np.empty(steps + 1)
     X = np.empty((steps + 1, n))
@@ -184,7 +186,7 @@ def simulate_batch(cfg: ClosedLoopConfig, x0s: np.ndarray,
     ctrl = build_controller(cfg.controller)
     rate = cfg.plant["rate_hz"]
     dt = 1.0 / rate
-    steps = _steps(cfg.plant["duration"] if duration is None else duration, rate)
+    steps = sample_index(cfg.plant["duration"] if duration is None else duration, rate)
     x = np.array(x0s, dtype=float)
     ts, xs, us = [], [], []
     for k in range(steps + 1):

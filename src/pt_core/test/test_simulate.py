@@ -10,8 +10,8 @@ import pytest
 from pt_core.config import build_controller, build_plant
 from pt_core.metrics import compute_metrics
 from pt_core.schedule import PHASE_POST, PHASE_PRESCRIBED
-from pt_core.simulate import (Trajectory, last_sample_before, sample_time, simulate_batch,
-                              simulate_continuous, simulate_sampled)
+from pt_core.simulate import (Trajectory, last_sample_before, sample_index, sample_time,
+                              simulate_batch, simulate_continuous, simulate_sampled)
 
 EX1 = {"law": "ntv", "tp": 1.0, "ntv.k": 6.0, "guard.freeze_before": 0.01}
 
@@ -153,3 +153,16 @@ def test_metrics_of_a_real_run_agree_with_the_trajectory(make_cfg):
     assert m["norm_x_at_tp"] == nx[pre][-1] and m["max_abs_u"] == np.max(np.abs(tr.u[pre]))
     assert m["int_u2"] == pytest.approx(np.sum(tr.u[pre] ** 2) * 1e-3, rel=1e-12)
     assert math.isfinite(m["int_u2"]) and m["finite"]
+
+
+@pytest.mark.parametrize("rate", [1000.0, 200.0, 333.0, 1e5])
+def test_sample_index_inverts_sample_time(rate):
+    """The plant node finds sample k from a control's time stamp with sample_index."""
+    assert all(sample_index(sample_time(k, rate), rate) == k for k in range(0, 2_000_000, 997))
+
+
+@pytest.mark.parametrize("rate", [200.0, 333.0])
+def test_sample_index_of_the_duration_is_the_last_sample(make_cfg, rate):
+    """The plant node ends its episode at sample_index(duration): simulate_sampled's last."""
+    cfg = make_cfg(2, [1.0, 0.0], {"law": "ntv", "tp": 1.0}, rate_hz=rate, duration=0.37)
+    assert simulate_sampled(cfg).t.size == sample_index(0.37, rate) + 1

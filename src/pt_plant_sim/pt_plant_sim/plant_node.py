@@ -36,7 +36,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from pt_core.config import build_plant
-from pt_core.simulate import sample_time
+from pt_core.simulate import sample_index, sample_time
 from pt_ros_common.health import DurationHistogram, Health, TimerStats
 from pt_ros_common.messages import ArrayPublisher, field_labels
 from pt_ros_common.node_main import run_node
@@ -100,7 +100,7 @@ class PlantNode(Node):
         self.last_publish = -1e9
         self.output_first = False
         duration = self.params.values["duration"]
-        self.last_k: Optional[int] = int(round(duration * self.rate)) if duration > 0 else None
+        self.last_k: Optional[int] = sample_index(duration, self.rate) if duration > 0 else None
 
     def _on_params(self, values: dict, built) -> None:
         # x0, disturbance and noise apply from the next episode; substeps at once
@@ -221,7 +221,7 @@ class PlantNode(Node):
         """Loop latency: publishing sample k to the first control stamped t_k arriving."""
         if not 0.0 <= t <= self.t:
             return   # from the future, or from before the episode: not an answer
-        k = round(t * self.rate)
+        k = sample_index(t, self.rate)
         sent_k, sent = self._sent[k % SENT_RING]
         if sent_k == k and k > self._answered:
             self._answered = k
