@@ -235,10 +235,8 @@ class PlantNode(Node):
     def _latency_values(self):
         if not self.latency.count:
             return []
-        p50, p99 = self.latency.percentiles_ms(0.5, 0.99)
-        return [("latency.samples", self.latency.count), ("latency.p50_ms", f"{p50:.6g}"),
-                ("latency.p99_ms", f"{p99:.6g}"),
-                ("latency.max_ms", f"{self.latency.max * 1e3:.6g}")]
+        return [("latency.samples", self.latency.count)] + [
+            (f"latency.{k}", f"{v:.6g}") for k, v in self.latency.summary_ms().items()]
 
 
 def main(argv=None) -> int:

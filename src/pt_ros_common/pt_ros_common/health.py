@@ -153,6 +153,11 @@ class DurationHistogram:
             out.append(edge * 1e3)
         return out
 
+    def summary_ms(self) -> dict[str, float]:
+        """``{"p50_ms", "p99_ms", "max_ms"}`` (empty histogram: NaN percentiles, max 0)."""
+        p50, p99 = self.percentiles_ms(0.5, 0.99)
+        return {"p50_ms": p50, "p99_ms": p99, "max_ms": self.max * 1e3}
+
 
 class TimerStats:
     """Period statistics of a fixed-rate timer (real-time mode), for /diagnostics.
@@ -199,9 +204,8 @@ class TimerStats:
         """Jitter p50/p99/max (ms), missed periods (an interval of ~m periods misses m - 1)."""
         if self.ticks < 2:
             return {}
-        p50, p99 = self.jitter.percentiles_ms(0.5, 0.99)
-        return {"ticks": self.ticks, "jitter_p50_ms": p50, "jitter_p99_ms": p99,
-                "jitter_max_ms": self.jitter.max * 1e3, "missed_periods": self.missed,
+        jitter = {f"jitter_{k}": v for k, v in self.jitter.summary_ms().items()}
+        return {"ticks": self.ticks, **jitter, "missed_periods": self.missed,
                 "mean_period_ms": (self.last - self.first) / (self.ticks - 1) * 1e3}
 
     def values(self) -> list[tuple[str, str]]:
