@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -48,7 +47,9 @@ class World:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         self.tmp = tmp
-        self.domain = random.randint(150, 199)
+        from pt_ros_common.domain import reserve_domain
+        self.reservation = reserve_domain()
+        self.domain = self.reservation.domain
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain),
                         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_HOME=str(tmp / "ros"))
         self.procs: list[subprocess.Popen] = []
@@ -81,6 +82,15 @@ class World:
                 os.killpg(p.pid, signal.SIGKILL)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
+        self.reservation.release()
+
+
+def _own_domain_env() -> tuple[object, dict]:
+    """A reserved domain and an environment on it (localhost discovery)."""
+    from pt_ros_common.domain import reserve_domain
+    res = reserve_domain()
+    return res, dict(os.environ, ROS_DOMAIN_ID=str(res.domain),
+                     ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
 
 
 def _params(base: str, tmp: Path, name: str, common: dict, plant: dict) -> Path:
@@ -248,17 +258,19 @@ def bare_timer(rate: float, seconds: float, priority: int = 0) -> dict:
     """The same timer statistics for a bare rclpy node whose timer does nothing."""
     cmd = [sys.executable, str(ROOT / "benchmarks/_bare_timer.py"), "--rate", str(rate),
            "--seconds", str(seconds), "--priority", str(priority)]
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 60, check=True,
-                         env=dict(os.environ, ROS_DOMAIN_ID=str(random.randint(150, 199)),
-                                  ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"))
+    res, env = _own_domain_env()
+    with res:
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 60,
+                             check=True, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def bare_node_rss() -> float:
     code = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('bare'); "
             "import sys; print('ready', flush=True); time.sleep(30)")
+    res, env = _own_domain_env()
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
-                         start_new_session=True)
+                         start_new_session=True, env=env)
     try:
         p.stdout.readline()
         time.sleep(1.0)
@@ -266,6 +278,7 @@ def bare_node_rss() -> float:
     finally:
         os.killpg(p.pid, signal.SIGKILL)
         p.wait()
+        res.release()
 
 
 def report(out: dict, as_json: bool) -> None:

@@ -1,15 +1,15 @@
 """Start pt_control nodes as separate processes and talk to them over DDS in tests.
 
-Each :class:`RosTestEnv` gets its own ``ROS_DOMAIN_ID`` (and
-``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), so tests never hear each other;
-it ends only the processes it started, by PID (their own process groups).
+Each :class:`RosTestEnv` reserves a ``ROS_DOMAIN_ID`` that no other process on the machine
+uses (:func:`pt_ros_common.domain.reserve_domain`: a lock per domain id and a look at the
+graph) and uses ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, so tests never hear each other
+nor anybody else's graph; it ends only the processes it started, by PID (their own process
+groups).
 """
 
 from __future__ import annotations
 
-import itertools
 import os
-import random
 import signal
 import subprocess
 import time
@@ -24,11 +24,11 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
 
+from pt_ros_common.domain import reserve_domain
+
 REPO = Path(__file__).resolve().parents[1]
 INSTALL = REPO / "ros2_ws" / "install"
 CONFIG = REPO / "src" / "pt_bringup" / "config"
-
-_domains = itertools.count(random.Random(os.getpid()).randrange(0, 90))
 
 
 def executable(pkg: str, exe: str) -> Path:
@@ -44,7 +44,8 @@ class RosTestEnv:
 
     def __init__(self, tmp: Path) -> None:
         self.tmp = Path(tmp)
-        self.domain = 1 + next(_domains) % 99
+        self.reservation = reserve_domain()
+        self.domain = self.reservation.domain
         self.env = dict(os.environ)
         self.env.update(ROS_DOMAIN_ID=str(self.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                         ROS_HOME=str(self.tmp / "ros_home"), PYTHONUNBUFFERED="1")
@@ -99,6 +100,7 @@ class RosTestEnv:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
+        self.reservation.release()
 
     # -- probing -----------------------------------------------------------------------
     def spin_until(self, cond: Callable[[], bool], timeout: float, what: str) -> None:

@@ -20,7 +20,6 @@ import argparse
 import datetime as _dt
 import json
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -111,9 +110,15 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
     from std_msgs.msg import Float64MultiArray
     from std_srvs.srv import Trigger
 
+    from pt_ros_common.domain import reserve_domain
+
     env = dict(os.environ)
-    env.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 99)))
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    given = env.get("ROS_DOMAIN_ID")
+    reservation = reserve_domain(int(given) if given else None)
+    for warning in reservation.warnings:
+        print(f"demo: warning: {warning}", file=sys.stderr)
+    env["ROS_DOMAIN_ID"] = str(reservation.domain)
     env["ROS_HOME"] = str(out / "ros_home")
     env["PYTHONUNBUFFERED"] = "1"
     domain = int(env["ROS_DOMAIN_ID"])
@@ -164,6 +169,7 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
+        reservation.release()
     return bag
 
 

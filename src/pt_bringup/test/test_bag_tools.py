@@ -1,6 +1,6 @@
 """Tests of the bag tools with real ROS 2 processes (rclpy + Fast DDS).
 
-Every ROS test runs its processes on its own ``ROS_DOMAIN_ID`` (100-199),
+Every ROS test runs its processes on a ``ROS_DOMAIN_ID`` reserved for it (pt_ros_common.domain),
 with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and ``ROS_HOME`` in the
 test's temp dir. Processes are started in their own session; teardown sends
 SIGINT to each one's process group, then SIGKILL after a timeout -- only to
@@ -10,10 +10,8 @@ the processes started here.
 from __future__ import annotations
 
 import csv
-import itertools
 import json
 import os
-import random
 import signal
 import sqlite3
 import subprocess
@@ -43,8 +41,6 @@ from pt_bringup.bag_io import (  # noqa: E402
     read_metadata,
 )
 
-_rng = random.Random(os.getpid() ^ time.time_ns())
-_DOMAINS = itertools.count(_rng.randrange(100))
 QOS_KEYS = {
     "history", "depth", "reliability", "durability", "deadline", "lifespan",
     "liveliness", "liveliness_lease_duration", "avoid_ros_namespace_conventions",
@@ -55,10 +51,12 @@ QOS_KEYS = {
 
 
 @pytest.fixture
-def ros_env(tmp_path: Path) -> dict[str, str]:
-    """Environment of this test's ROS processes (own domain id)."""
+def ros_env(tmp_path: Path):
+    """Environment of this test's ROS processes (a reserved domain of its own)."""
+    from pt_ros_common.domain import reserve_domain
+    reservation = reserve_domain()
     env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(100 + next(_DOMAINS) % 100)
+    env["ROS_DOMAIN_ID"] = str(reservation.domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_HOME"] = str(tmp_path / "ros_home")
     env["PYTHONPATH"] = os.pathsep.join(
@@ -66,7 +64,8 @@ def ros_env(tmp_path: Path) -> dict[str, str]:
         + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
     )
     env["PYTHONUNBUFFERED"] = "1"
-    return env
+    yield env
+    reservation.release()
 
 
 class Procs:

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import os
-
 import rclpy
 
 from pt_core.params import NODE_SPECS
+
+from .domain import reserve_domain
 
 __all__ = ["check_node_interface"]
 
@@ -15,11 +15,12 @@ def check_node_interface(node_class, kind: str, ros_args: tuple[str, ...] = ()) 
     """Start ``node_class`` in-process and check the interface every pt_control node offers.
 
     ``~/reset`` and the parameter services, every parameter of pt_core's spec for
-    ``kind``, ``~/status`` and ``/diagnostics``.  The node joins a private DDS domain
-    (200..229 by process id).
+    ``kind``, ``~/status`` and ``/diagnostics``.  The node joins a DDS domain reserved for
+    the check (:func:`pt_ros_common.domain.reserve_domain`).
     """
     args = [kind] + (["--ros-args", *ros_args] if ros_args else [])
-    rclpy.init(args=args, domain_id=200 + os.getpid() % 30)
+    res = reserve_domain()
+    rclpy.init(args=args, domain_id=res.domain)
     try:
         node = node_class()
         try:
@@ -32,3 +33,4 @@ def check_node_interface(node_class, kind: str, ros_args: tuple[str, ...] = ()) 
             node.destroy_node()
     finally:
         rclpy.shutdown()
+        res.release()

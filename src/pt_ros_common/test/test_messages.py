@@ -47,8 +47,11 @@ def test_array_publisher_builds_the_convention_and_skips_unwatched_topics():
 
     from pt_ros_common.messages import ArrayPublisher
 
+    from pt_ros_common.domain import reserve_domain
+
+    res = reserve_domain()
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=230)
+    rclpy.init(context=ctx, domain_id=res.domain)
     try:
         node = rclpy.create_node("array_publisher_test", context=ctx)
         labels = field_labels("x", 2)
@@ -72,3 +75,4 @@ def test_array_publisher_builds_the_convention_and_skips_unwatched_topics():
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
+        res.release()

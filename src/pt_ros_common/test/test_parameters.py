@@ -1,6 +1,5 @@
 """NodeParameters declares every pt_core spec with its descriptor (in-process node)."""
 
-import os
 
 import pytest
 import rclpy
@@ -9,18 +8,17 @@ from rclpy.node import Node
 
 from pt_core.config import build_controller, build_plant
 from pt_core.params import NODE_SPECS
+from pt_ros_common.domain import reserve_domain
 from pt_ros_common.parameters import BadParameterFile, NodeParameters, descriptor_of
-
-# private domain (in-process nodes still join DDS): 200..229 by process
-_DOMAIN = 200 + os.getpid() % 30
-
 
 @pytest.fixture
 def ctx():
-    c = rclpy.Context()
-    rclpy.init(context=c, domain_id=_DOMAIN)
-    yield c
-    rclpy.try_shutdown(context=c)
+    """A context on a reserved domain (in-process nodes still join DDS)."""
+    with reserve_domain() as res:
+        c = rclpy.Context()
+        rclpy.init(context=c, domain_id=res.domain)
+        yield c
+        rclpy.try_shutdown(context=c)
 
 
 @pytest.mark.parametrize("kind,builder", [("controller", build_controller),
