@@ -26,7 +26,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
 from pt_core.config import ClosedLoopConfig, build_controller
-from pt_core.params import NODE_SPECS, resolve_params
+from pt_core.nodes import node_specs, resolve_params
 from pt_core.simulate import simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
@@ -385,8 +385,8 @@ def test_parameter_fuzz_never_kills_the_node_and_every_rejection_has_a_reason(ro
     ros.spin_until(client.services_are_ready, 30.0, "parameter services")
     ros.wait_matched([control.sub])
     ros.spin_until(lambda: pub.get_subscription_count() > 0, 30.0, "controller input")
-    names = [s.name for s in NODE_SPECS["controller"]]
-    kinds = {s.name: s.kind for s in NODE_SPECS["controller"]}
+    names = [s.name for s in node_specs("controller", "ntv")]
+    kinds = {s.name: s.kind for s in node_specs("controller", "ntv")}
     attempts = accepted = 0
     reasons: Counter = Counter()
     while attempts < 200:

@@ -21,7 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from std_msgs.msg import Float64MultiArray
 
 from pt_core.config import ClosedLoopConfig, build_controller, build_observer, build_plant
-from pt_core.params import resolve_params
+from pt_core.nodes import resolve_params
 from pt_core.simulate import sample_time, simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS

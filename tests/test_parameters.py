@@ -95,7 +95,10 @@ def test_read_only_and_wrong_type_rejected(ros):
     assert c.get("order").integer_value == 3
     d = c.describe("ntv.k")
     assert d.type == ParameterType.PARAMETER_DOUBLE and d.description
-    assert d.floating_point_range and d.floating_point_range[0].to_value > 0
+    # k > 0 is an open bound: a ROS range [0, 1e6] would claim 0 is allowed
+    assert not d.floating_point_range and d.additional_constraints == "must be > 0 and <= 1e+06"
+    d = c.describe("guard.freeze_before")
+    assert d.floating_point_range[0].from_value == 0.0 and d.floating_point_range[0].to_value == 1e9
     assert c.describe("order").read_only
 
 

@@ -19,5 +19,9 @@ setup(
     description="Shared ROS 2 plumbing of pt_control: the Float64MultiArray wire convention, parameter declaration from pt_core specs, diagnostics.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": []},
+    entry_points={
+        "console_scripts": [],
+        # pt_core reads the deployment parameters of a file through this layer
+        "pt_core.parameter_layers": ["ros_deployment = pt_ros_common.deployment:LAYER"],
+    },
 )

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
-import json
 import os
 import signal
 import subprocess
@@ -183,8 +182,7 @@ def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) ->
     """Metrics, plots and the pt_core cross-check of a recorded run."""
     from pt_bringup.bag_io import read_array
     from pt_core.config import ClosedLoopConfig
-    from pt_core.metrics import compute_metrics
-    from pt_core.plotting import plot_run
+    from pt_core.report import write_report
     from pt_core.simulate import Trajectory, simulate_sampled
 
     cfg = ClosedLoopConfig.from_file(str(params))
@@ -198,28 +196,15 @@ def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) ->
         te, xe = _unique(read_array(bag, "state_estimate"))
         xhat = xe[np.searchsorted(te, common)]
     tr = Trajectory(common, xs, us, xs[:, 0], xhat)
-    c = cfg.controller
-    asymptotic = c["law"] == "linear" or (c["law"] == "ntv" and c["ntv.r"] == 0)
-    tp = None if asymptotic else c["tp"]
-    T = cfg.observer["T"] if cfg.uses_observer else None
-    m = compute_metrics(tr, tp, T)
+    extra = {}
     if check_reference:
         ref = simulate_sampled(cfg)
         both, i_run, i_ref = np.intersect1d(common, ref.t, return_indices=True)
         scale = np.maximum(np.abs(ref.u[i_ref]), 1e-300)
-        m["samples_recorded_vs_pt_core"] = f"{common.size}/{ref.t.size}"
-        m["max_rel_diff_u_vs_pt_core"] = float(np.max(np.abs(us[i_run] - ref.u[i_ref]) / scale))
-    plot_run(str(out), common, xs, us, xhat, tp, T, title=params.stem)
-    header = "t," + ",".join(f"x{i + 1}" for i in range(xs.shape[1])) + ",u"
-    cols = [common[:, None], xs, us[:, None]]
-    if xhat is not None:
-        header += "," + ",".join(f"xhat{i + 1}" for i in range(xs.shape[1]))
-        cols.append(xhat)
-    np.savetxt(out / "trajectory.csv", np.hstack(cols), delimiter=",", header=header,
-               comments="", fmt="%.17g")
-    with open(out / "metrics.json", "w", encoding="utf-8") as fh:
-        json.dump(m, fh, indent=2)
-    return m
+        extra["samples_recorded_vs_pt_core"] = f"{common.size}/{ref.t.size}"
+        extra["max_rel_diff_u_vs_pt_core"] = float(np.max(np.abs(us[i_run] - ref.u[i_ref])
+                                                          / scale))
+    return write_report(str(out), tr, cfg.tp, cfg.T, title=params.stem, extra=extra)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -30,7 +30,7 @@ from pt_core.schedule import PHASE_NAMES
 from pt_ros_common.health import Health
 from pt_ros_common.messages import ArrayPublisher, field_labels
 from pt_ros_common.node_main import run_node
-from pt_ros_common.parameters import NodeParameters
+from pt_ros_common.parameters import NODE_OPTIONS, NodeParameters
 from pt_ros_common.qos import STATUS_QOS, data_qos
 
 STATUS_LABELS = ["t", "phase", "mu", "u", "u_raw", "saturated", "stale"]
@@ -40,8 +40,9 @@ class ControllerNode(Node):
     """Evaluates the configured pt_core law on each input sample."""
 
     def __init__(self) -> None:
-        super().__init__("controller")
+        super().__init__("controller", **NODE_OPTIONS)
         self.params = NodeParameters(self, "controller", build_controller, self._on_params)
+        self.params.configure()
         v = self.params.values
         self.law = self.params.built
         self.lockstep = v["lockstep"]
@@ -53,7 +54,7 @@ class ControllerNode(Node):
         self.last_out = None
         self.last_rx = 0.0
         self.stale = False
-        qos = data_qos(v["qos.reliability"])
+        qos = data_qos(self.params.deployment["qos.reliability"])
         self.pub = ArrayPublisher(self, "control", ["t", "u"], qos)
         self.status_pub = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)
         self.create_subscription(Float64MultiArray, self.topic, self._on_input, qos)

@@ -29,16 +29,32 @@
 from __future__ import annotations
 
 from math import comb
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .control import ControlOutput, check_state_length, check_u_max, saturate
+from .control import ControlOutput, LawSpec, check_state_length, check_u_max, saturate
 from .jet import chain_function
+from .params import ORDER, ParamSpec, doc_default
 from .schedule import PHASE_ASYMPTOTIC, PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
-from .validation import require_choice, require_int_range, require_positive, require_vector
 
-__all__ = ["ntv_linear_limit_gains", "LinearStateFeedback", "Song2017"]
+__all__ = ["ntv_linear_limit_gains", "LinearStateFeedback", "Song2017", "LINEAR_LAW",
+           "SONG2017_LAW"]
+
+LINEAR_K = ParamSpec("linear.k", "double", 0.5,
+                     "k of u = -Kx with K the a,b -> 0 limit of Theorem 1 (n = 3: "
+                     "[k^3+2k, 3k^2+2, 3k]).", lo=0.0, lo_open=True, hi=1e6)
+LINEAR_GAINS = ParamSpec("linear.gains", "double_array", [0.0],
+                         "Explicit K (length n); [0.0] = derive K from linear.k.")
+SONG_K = ParamSpec("song2017.k", "double", 1.0, "Gain k of the Song et al. 2017 law.",
+                   lo=0.0, lo_open=True, hi=1e6)
+SONG_GAINS = ParamSpec("song2017.gains", "double_array",
+                       doc_default("[0.6]*(n-1)")(lambda n: [0.6] * (n - 1)),
+                       "k_1..k_(n-1) of the Song et al. 2017 law (Example 1: 0.6, 0.6).",
+                       length=lambda n: n - 1, length_text="n - 1")
+SONG_READING = ParamSpec("song2017.reading", "string", "corrected",
+                         "Factor v^-m (corrected, default) or v^m (as printed) in the Song law.",
+                         choices=("corrected", "printed"))
 
 
 def ntv_linear_limit_gains(n: int, k: float) -> np.ndarray:
@@ -47,8 +63,8 @@ def ntv_linear_limit_gains(n: int, k: float) -> np.ndarray:
     Computed by running the compiled recursion with the identity in place of h
     on the unit vectors (the law is then linear, so this is exact).
     """
-    n = require_int_range("order", n, 1, 50)
-    k = require_positive("linear.k", k)
+    n = ORDER.check(n)
+    k = LINEAR_K.check(k)
     cf = chain_function(n, 0, linear=True)
     eye = np.eye(n)
     return np.array([cf.scalar(0.0, tuple(eye[j]), k, 1.0, 1.0)[1][-1] for j in range(n)])
@@ -66,8 +82,8 @@ class LinearStateFeedback:
     """
 
     def __init__(self, gains: Sequence[float], u_max: float = 0.0) -> None:
-        self.K = tuple(require_vector("linear.gains", gains, min_length=1).tolist())
-        self.n = len(self.K)
+        self.K = tuple(LINEAR_GAINS.check(gains))
+        self.n = ORDER.check(len(self.K), where="linear.gains: length (order n)")
         self.u_max = check_u_max(u_max)
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
@@ -109,10 +125,12 @@ class Song2017:
     def __init__(self, n: int, tp: float, k: float, gains: Sequence[float],
                  reading: str = "corrected", switch_before: float = 0.0,
                  freeze_before: float = 0.0, u_max: float = 0.0) -> None:
-        self.n = require_int_range("order", n, 2, 50)
-        self.k = require_positive("song2017.k", k)
-        self.gains = tuple(require_vector("song2017.gains", gains, length=self.n - 1).tolist())
-        self.reading = require_choice("song2017.reading", reading, ("corrected", "printed"))
+        self.n = ORDER.check(n)
+        if self.n < 2:
+            raise ValueError(f"order: the Song et al. 2017 law needs n >= 2, got {self.n}")
+        self.k = SONG_K.check(k)
+        self.gains = tuple(SONG_GAINS.check(gains, self.n))
+        self.reading = SONG_READING.check(reading)
         self.m = self.n + 1
         self.exponent = -self.m if reading == "corrected" else self.m
         self.schedule = PhaseSchedule(tp, switch_before, freeze_before)
@@ -150,3 +168,28 @@ class Song2017:
             return np.zeros(x.shape[1:])
         u, _ = self._raw(t, x)
         return np.clip(u, -self.u_max, self.u_max) if self.u_max > 0 else u
+
+
+def _build_linear(p: Mapping[str, Any]) -> LinearStateFeedback:
+    n = p["order"]
+    gains = p["linear.gains"]
+    if list(gains) == [0.0]:
+        gains = ntv_linear_limit_gains(n, p["linear.k"])
+    elif len(gains) != n:
+        raise ValueError(f"linear.gains: must have length {n} (order n) or be [0.0], "
+                         f"got {len(gains)}")
+    return LinearStateFeedback(gains, u_max=p["u_max"])
+
+
+def _build_song(p: Mapping[str, Any]) -> Song2017:
+    return Song2017(p["order"], p["tp"], p["song2017.k"], p["song2017.gains"],
+                    reading=p["song2017.reading"], u_max=p["u_max"],
+                    switch_before=p["guard.switch_before"],
+                    freeze_before=p["guard.freeze_before"])
+
+
+LINEAR_LAW = LawSpec("linear", "u = -Kx, the GUAS baseline of Example 1",
+                     (LINEAR_K, LINEAR_GAINS), _build_linear, has_tp=lambda p: False)
+SONG2017_LAW = LawSpec("song2017", "the linear prescribed-time law of Song et al. (2017), "
+                       "baseline of Example 1", (SONG_K, SONG_GAINS, SONG_READING),
+                       _build_song, has_tp=lambda p: True, min_order=2)

@@ -15,15 +15,12 @@ gives up on a discontinuous law).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from typing import Sequence
 
-import numpy as np
-
 from .config import ClosedLoopConfig
-from .metrics import compute_metrics
+from .report import write_report
 from .simulate import simulate_continuous, simulate_sampled
 
 __all__ = ["main", "run"]
@@ -38,28 +35,10 @@ def run(params_file: str, out: str, mode: str = "sampled", duration: float | Non
     else:
         tr = simulate_continuous(cfg, duration or cfg.plant["duration"])
     ctrl = cfg.controller
-    tp = None if (ctrl["law"] == "linear" or (ctrl["law"] == "ntv" and ctrl["ntv.r"] == 0)) \
-        else ctrl["tp"]
-    T = cfg.observer["T"] if cfg.uses_observer else None
-    metrics = compute_metrics(tr, tp, T)
-    metrics.update({"params_file": os.path.abspath(params_file), "mode": mode,
-                    "law": ctrl["law"], "feedback": ctrl["feedback"],
-                    "rate_hz": cfg.plant["rate_hz"]})
-    os.makedirs(out, exist_ok=True)
-    n = tr.x.shape[1]
-    cols = [tr.t[:, None], tr.x, tr.u[:, None]]
-    header = ["t"] + [f"x{i}" for i in range(1, n + 1)] + ["u"]
-    if tr.xhat is not None:
-        cols.append(tr.xhat)
-        header += [f"xhat{i}" for i in range(1, n + 1)]
-    np.savetxt(os.path.join(out, "trajectory.csv"), np.hstack(cols), delimiter=",",
-               header=",".join(header), comments="", fmt="%.17g")
-    with open(os.path.join(out, "metrics.json"), "w", encoding="utf-8") as fh:
-        json.dump(metrics, fh, indent=2)
-    if plots:
-        from .plotting import plot_run
-        plot_run(out, tr.t, tr.x, tr.u, tr.xhat, tp, T, title=os.path.basename(params_file))
-    return metrics
+    extra = {"params_file": os.path.abspath(params_file), "mode": mode, "law": ctrl["law"],
+             "feedback": ctrl["feedback"], "rate_hz": cfg.plant["rate_hz"]}
+    return write_report(out, tr, cfg.tp, cfg.T, title=os.path.basename(params_file),
+                        extra=extra, plots=plots)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

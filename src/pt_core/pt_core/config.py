@@ -1,10 +1,10 @@
 """Build pt_core objects from node parameters (the same dicts the ROS nodes hold).
 
 Each ``build_*`` takes the complete parameter dict of one node (see
-:func:`pt_core.params.resolve_params`) and returns the object, raising
+:func:`pt_core.nodes.resolve_params`) and returns the object, raising
 ``ValueError`` naming the parameter and the rule on bad values.  The nodes
-call these in their on-set-parameters callbacks to validate a change, and
-``pt-sim`` calls them to run the same configuration offline.
+call these to validate a parameter change, and ``pt-sim`` calls them to run
+the same configuration offline.
 """
 
 from __future__ import annotations
@@ -14,13 +14,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .baselines import LinearStateFeedback, Song2017, ntv_linear_limit_gains
+from . import registry
 from .control import Controller
-from .ntv import NTVStateFeedback
-from .params import load_params_file, resolve_params
-from .plant import CanonicalPlant, Disturbance, MeasurementNoise
-from .smc import PTSlidingMode
-from .validation import require_vector
+from .nodes import NODES, resolve_params
+from .paramfile import load_params_file
+from .params import SYSTEM_A, SYSTEM_C
+from .plant import X0, CanonicalPlant, Disturbance, MeasurementNoise
 
 __all__ = ["build_plant", "build_observer", "build_controller", "ClosedLoopConfig"]
 
@@ -32,9 +31,9 @@ def _order(p: Mapping[str, Any]) -> int:
 def build_plant(p: Mapping[str, Any]) -> tuple[CanonicalPlant, np.ndarray]:
     """The plant and its initial state from the ``plant`` node's parameters."""
     n = _order(p)
-    a = require_vector("system.a", p["system.a"], length=n)
-    c = require_vector("system.c", p["system.c"], length=n)
-    x0 = require_vector("x0", p["x0"], length=n)
+    a = SYSTEM_A.check(p["system.a"], n)
+    c = SYSTEM_C.check(p["system.c"], n)
+    x0 = np.array(X0.check(p["x0"], n))
     seed = int(p["disturbance.seed"])
     dist = Disturbance(p["disturbance.type"], p["disturbance.amplitudes"],
                        p["disturbance.frequencies"],
@@ -49,38 +48,16 @@ def build_observer(p: Mapping[str, Any]):
     from .observer import PrescribedTimeObserver
     n = _order(p)
     return PrescribedTimeObserver(
-        a=require_vector("system.a", p["system.a"], length=n),
-        c=require_vector("system.c", p["system.c"], length=n),
-        T=p["T"], m0=p["m0"], r=require_vector("r", p["r"], length=n),
-        xhat0=require_vector("xhat0", p["xhat0"], length=n), after_T=p["after_T"],
+        a=SYSTEM_A.check(p["system.a"], n), c=SYSTEM_C.check(p["system.c"], n),
+        T=p["T"], m0=p["m0"], r=p["r"], xhat0=p["xhat0"], after_T=p["after_T"],
         freeze_before=p["guard.freeze_before"], switch_before=p["guard.switch_before"],
         output_hold=p["output_hold"], substeps=p["substeps"])
 
 
 def build_controller(p: Mapping[str, Any]) -> Controller:
-    """The control law selected by ``law`` from the ``controller`` node's parameters."""
-    n = _order(p)
-    a = require_vector("system.a", p["system.a"], length=n)
-    law = p["law"]
-    guard = dict(switch_before=p["guard.switch_before"], freeze_before=p["guard.freeze_before"])
-    if law == "ntv":
-        return NTVStateFeedback(n, a, p["ntv.k"], p["ntv.h_a"], p["ntv.h_b"], r=p["ntv.r"],
-                                tp=p["tp"], k_post=p["ntv.k_post"], u_max=p["u_max"],
-                                allow_low_gain=p["ntv.allow_low_gain"], **guard)
-    if law == "smc":
-        return PTSlidingMode(n, p["tp"], p["smc.k"], p["smc.h_a"], p["smc.h_b"], p["smc.dbar"],
-                             p["smc.l"], boundary_layer=p["smc.boundary_layer"],
-                             u_max=p["u_max"], allow_low_gain=p["smc.allow_low_gain"], **guard)
-    if law == "linear":
-        gains = p["linear.gains"]
-        if list(gains) == [0.0]:
-            gains = ntv_linear_limit_gains(n, p["linear.k"])
-        require_vector("linear.gains", gains, length=n)
-        return LinearStateFeedback(gains, u_max=p["u_max"])
-    if law == "song2017":
-        return Song2017(n, p["tp"], p["song2017.k"], p["song2017.gains"],
-                        reading=p["song2017.reading"], u_max=p["u_max"], **guard)
-    raise ValueError(f"law: must be one of ['ntv', 'smc', 'linear', 'song2017'], got {law!r}")
+    """The control law selected by ``law`` (:mod:`pt_core.registry`) from the
+    ``controller`` node's parameters."""
+    return registry.law(p["law"]).build(p)
 
 
 @dataclass
@@ -100,20 +77,30 @@ class ClosedLoopConfig:
     @classmethod
     def from_sections(cls, sections: Mapping[str, Mapping[str, Any]]) -> "ClosedLoopConfig":
         """Resolve and cross-check the three nodes' parameters."""
-        cfg = cls(*(resolve_params(node, sections.get(node, {}))
-                    for node in ("plant", "observer", "controller")))
+        cfg = cls(*(resolve_params(node, sections.get(node, {})) for node in NODES))
         cfg.check()
         return cfg
 
     @classmethod
     def from_file(cls, path: str) -> "ClosedLoopConfig":
-        """Read a ROS parameter file (``ros__parameters`` form)."""
+        """Read a ROS 2 parameter file (:mod:`pt_core.paramfile`)."""
         return cls.from_sections(load_params_file(path))
 
     @property
     def uses_observer(self) -> bool:
         """True when the controller feeds back the observer's estimate (Theorem 2)."""
         return self.controller["feedback"] == "state_estimate"
+
+    @property
+    def tp(self) -> float | None:
+        """The prescribed time, or None for a law without one (asymptotic laws)."""
+        c = self.controller
+        return c["tp"] if registry.law(c["law"]).has_tp(c) else None
+
+    @property
+    def T(self) -> float | None:
+        """The observer's prescribed time, or None without an observer."""
+        return self.observer["T"] if self.uses_observer else None
 
     def check(self) -> None:
         """Rules that involve two nodes (common parameters agree; T <= tp)."""
@@ -122,8 +109,8 @@ class ClosedLoopConfig:
             if len({repr(v) for v in vals.values()}) != 1:
                 raise ValueError(f"{name}: must be the same for plant, observer and controller,"
                                  f" got {vals} (put it in the '/**' section)")
-        if self.uses_observer and self.controller["law"] == "ntv" and self.controller["ntv.r"] == 1:
-            if self.observer["T"] > self.controller["tp"]:
+        if self.uses_observer and self.tp is not None:
+            if self.observer["T"] > self.tp:
                 raise ValueError(f"observer.T: must be <= controller.tp for output feedback "
                                  f"(Theorem 2), got T = {self.observer['T']} > tp = "
                                  f"{self.controller['tp']}")

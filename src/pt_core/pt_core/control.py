@@ -1,14 +1,19 @@
-"""What every control law returns, and the actuator limit."""
+"""What every control law returns and declares, and the actuator limit."""
 
 from __future__ import annotations
 
-from typing import NamedTuple, Protocol, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, NamedTuple, Protocol, Sequence
 
 import numpy as np
 
-from .validation import require_finite
+from .params import ParamSpec
 
-__all__ = ["ControlOutput", "Controller", "saturate", "check_u_max", "check_state_length"]
+__all__ = ["ControlOutput", "Controller", "LawSpec", "U_MAX", "saturate", "check_u_max",
+           "check_state_length"]
+
+U_MAX = ParamSpec("u_max", "double", 0.0, "Actuator limit |u| <= u_max (0 = none).",
+                  lo=0.0, hi=1e12)
 
 
 class ControlOutput(NamedTuple):
@@ -49,6 +54,37 @@ class Controller(Protocol):
         """Evaluate u for a batch of states, ``x`` of shape (n, N)."""
 
 
+@dataclass(frozen=True)
+class LawSpec:
+    """What :mod:`pt_core.registry` knows of one control law.
+
+    Attributes
+    ----------
+    name : str
+        Value of the controller's ``law`` parameter.
+    summary : str
+        One line for the ``law`` parameter's description and README.
+    params : tuple of ParamSpec
+        The law's own parameters (``ntv.*``); the controller declares them only when this
+        law is selected.
+    build : callable
+        ``build(p) -> Controller`` from the controller's resolved parameters (the common
+        ones, ``tp``, ``u_max``, ``guard.*``, and this law's).
+    has_tp : callable
+        ``has_tp(p) -> bool``: whether the law, so configured, converges at ``tp`` (False
+        for the asymptotic laws: their figures of merit cover the whole run).
+    min_order : int
+        Smallest system order the law is defined for.
+    """
+
+    name: str
+    summary: str
+    params: tuple[ParamSpec, ...]
+    build: Callable[[Mapping[str, Any]], "Controller"]
+    has_tp: Callable[[Mapping[str, Any]], bool]
+    min_order: int = 1
+
+
 def saturate(u: float, u_max: float) -> float:
     """Clip u to [-u_max, u_max]; ``u_max <= 0`` means no limit."""
     if u_max > 0.0:
@@ -60,9 +96,8 @@ def saturate(u: float, u_max: float) -> float:
 
 
 def check_u_max(u_max: float) -> float:
-    """Validate the actuator limit ``u_max`` (finite; <= 0 disables it)."""
-    v = require_finite("u_max", u_max)
-    return v if v > 0.0 else 0.0
+    """Validate the actuator limit ``u_max`` (:data:`U_MAX`: 0 disables it)."""
+    return U_MAX.check(u_max)
 
 
 def check_state_length(x, n: int) -> None:

@@ -30,14 +30,15 @@ x != 0.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Tuple
 
 import numpy as np
 
-from .validation import require_finite
+from .params import ParamSpec
 
-__all__ = ["check_h_params", "h", "dh", "h_and_dh", "h_scalar"]
+__all__ = ["check_h_params", "h_shape_specs", "h", "dh", "h_and_dh", "h_scalar"]
 
 #: Smallest and largest a, b accepted (the range the stability tests cover).
 H_PARAM_MIN = 1e-9
@@ -45,6 +46,23 @@ H_PARAM_MAX = 1e6
 
 #: Below this |x|, h(x) = x to far better than double precision (c |x| < 1e-193).
 _TINY = 1e-200
+
+
+def h_shape_specs(prefix: str, what: str = "h (eq. 2)") -> tuple[ParamSpec, ParamSpec]:
+    """The parameters ``<prefix>.h_a`` and ``<prefix>.h_b`` of a law's h, with their rule.
+
+    Each lies in [:data:`H_PARAM_MIN`, :data:`H_PARAM_MAX`]; :func:`check_h_params` adds
+    b <= a (Property 1).
+    """
+    return _h_specs(prefix, what)
+
+
+@functools.lru_cache(maxsize=None)
+def _h_specs(prefix: str, what: str) -> tuple[ParamSpec, ParamSpec]:
+    return (ParamSpec(f"{prefix}.h_a", "double", 1.0, f"Shape a of {what}, 0 < b <= a.",
+                      lo=H_PARAM_MIN, hi=H_PARAM_MAX),
+            ParamSpec(f"{prefix}.h_b", "double", 1.0, f"Shape b of {what}, 0 < b <= a.",
+                      lo=H_PARAM_MIN, hi=H_PARAM_MAX))
 
 
 def check_h_params(a: float, b: float, prefix: str = "h") -> tuple[float, float]:
@@ -63,18 +81,13 @@ def check_h_params(a: float, b: float, prefix: str = "h") -> tuple[float, float]
     ValueError
         Naming the parameter and the rule that failed.
     """
-    a = require_finite(f"{prefix}.h_a", a)
-    b = require_finite(f"{prefix}.h_b", b)
-    if not b > 0.0:
-        raise ValueError(f"{prefix}.h_b: must be > 0 (eq. 2 needs 0 < b <= a), got {b!r}")
+    spec_a, spec_b = _h_specs(prefix, "h (eq. 2)")
+    b = spec_b.check(b)
+    a = spec_a.check(a)
     if b > a:
         raise ValueError(
             f"{prefix}.h_b: must be <= {prefix}.h_a (Property 1 needs 0 < b <= a), "
             f"got b = {b!r} > a = {a!r}")
-    if b < H_PARAM_MIN or a > H_PARAM_MAX:
-        raise ValueError(
-            f"{prefix}.h_a/{prefix}.h_b: must lie in [{H_PARAM_MIN:g}, {H_PARAM_MAX:g}], "
-            f"got a = {a!r}, b = {b!r}")
     return a, b
 
 

@@ -19,20 +19,33 @@ use :class:`NTVStateFeedback` with ``x = xhat``.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .control import ControlOutput, check_u_max, saturate
-from .hfunc import check_h_params
+from .control import ControlOutput, LawSpec, check_u_max, saturate
+from .hfunc import check_h_params, h_shape_specs
 from .jet import chain_function
+from .params import ORDER, SYSTEM_A, ParamSpec
 from .schedule import PHASE_ASYMPTOTIC, PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
-from .validation import require_int_range, require_positive, require_vector
 
-__all__ = ["NTVStateFeedback", "ntv_auxiliary"]
+__all__ = ["NTVStateFeedback", "ntv_auxiliary", "LAW", "PARAMS"]
+
+R = ParamSpec("ntv.r", "int", 1, "Exponent r of mu: 1 prescribed time (k > n), 0 asymptotic.",
+              lo=0, hi=1)
+K = ParamSpec("ntv.k", "double", 6.0, "Gain k of Gamma = k mu^r H(z) before tp.",
+              lo=0.0, lo_open=True, hi=1e6)
+K_POST = ParamSpec("ntv.k_post", "double", 1.0,
+                   "Gain of the r = 0 law used from tp on (Remark 3).",
+                   lo=0.0, lo_open=True, hi=1e6)
+H_A, H_B = h_shape_specs("ntv")
+ALLOW_LOW_GAIN = ParamSpec("ntv.allow_low_gain", "bool", False,
+                           "Accept k <= n with r = 1 (outside Theorem 1).")
+#: The law's parameters, as the controller declares them with ``law: ntv``.
+PARAMS = (R, K, K_POST, H_A, H_B, ALLOW_LOW_GAIN)
 
 #: ``_new_tuple(ControlOutput, (u, phase, mu, u_raw))`` is what the named tuple's generated
-#: ``__new__`` does, at half its cost (0.13 against 0.26 us): for the per-sample hot path.
+#: ``__new__`` does, at about half its cost: for the per-sample hot path.
 _new_tuple = tuple.__new__
 
 
@@ -90,16 +103,16 @@ class NTVStateFeedback:
                  r: int = 1, tp: float | None = None, k_post: float = 1.0,
                  switch_before: float = 0.0, freeze_before: float = 0.0,
                  u_max: float = 0.0, allow_low_gain: bool = False) -> None:
-        self.n = require_int_range("order", n, 1, 50)
-        self.a = tuple(require_vector("system.a", a, length=self.n).tolist())
-        self.r = require_int_range("ntv.r", r, 0, 1)
-        self.k = require_positive("ntv.k", k)
+        self.n = ORDER.check(n)
+        self.a = tuple(SYSTEM_A.check(a, self.n))
+        self.r = R.check(r)
+        self.k = K.check(k)
         if self.r == 1 and self.k <= self.n and not allow_low_gain:
             raise ValueError(
                 f"ntv.k: must be > order n = {self.n} when r = 1 (Theorem 1, 2)), got {self.k}"
                 " (set ntv.allow_low_gain to override)")
         self.h_a, self.h_b = check_h_params(h_a, h_b, "ntv")
-        self.k_post = require_positive("ntv.k_post", k_post)
+        self.k_post = K_POST.check(k_post)
         self.u_max = check_u_max(u_max)
         self.schedule = PhaseSchedule(tp, switch_before, freeze_before) if self.r == 1 else None
         if self.r == 1 and tp is None:
@@ -128,9 +141,9 @@ class NTVStateFeedback:
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
         """u = -a.x - phi_n at time t (eq. 9), with the phase switch and guard.
 
-        The hot path of the controller node (about 1.1 us at n = 2, 1.7 us at
-        n = 3): the same branches as :meth:`law_parts`, written out, with the
-        switch time read once and the output tuple built directly.
+        The hot path of the controller node (its cost: docs/BENCHMARKS.md, "Laws"): the
+        same branches as :meth:`law_parts`, written out, with the switch time read once
+        and the output tuple built directly.
         """
         sched = self.schedule
         if sched is None:
@@ -159,3 +172,15 @@ class NTVStateFeedback:
         if self.u_max > 0.0:
             u = np.clip(u, -self.u_max, self.u_max)
         return u
+
+
+def _build(p: Mapping[str, Any]) -> NTVStateFeedback:
+    return NTVStateFeedback(p["order"], p["system.a"], p["ntv.k"], p["ntv.h_a"], p["ntv.h_b"],
+                            r=p["ntv.r"], tp=p["tp"], k_post=p["ntv.k_post"], u_max=p["u_max"],
+                            allow_low_gain=p["ntv.allow_low_gain"],
+                            switch_before=p["guard.switch_before"],
+                            freeze_before=p["guard.freeze_before"])
+
+
+LAW = LawSpec("ntv", "Theorem 1/2: NTV state feedback (r = 1 prescribed time, r = 0 asymptotic)",
+              PARAMS, _build, has_tp=lambda p: p["ntv.r"] == 1)

@@ -53,14 +53,13 @@ from typing import Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .params import ORDER, SYSTEM_A, SYSTEM_C, ParamSpec, doc_default, per_state, zeros
 from .validation import (
-    require_choice,
     require_finite,
     require_hurwitz,
     require_int_range,
     require_nonnegative,
     require_positive,
-    require_vector,
 )
 
 __all__ = [
@@ -74,6 +73,7 @@ __all__ = [
     "gain_polynomials",
     "frozen_rate_factor",
     "PrescribedTimeObserver",
+    "PARAMS",
 ]
 
 #: Allowed values of ``after_T`` (errata 5).
@@ -87,18 +87,44 @@ MU1_MAX: float = 1e12
 GAIN_MAX: float = 1e300
 #: Upper bound accepted for ``substeps``.
 SUBSTEPS_MAX: int = 1000
+#: Upper bound accepted for ``m0`` (the gains are polynomials of degree m0 + n in delta).
+M0_MAX: int = 100
+
+_GUARD_DOC = "Guard of the sampled loop near the singular time (see README, 'Guard'): "
+T_SPEC = ParamSpec("T", "double", 4.0, "Observer's prescribed time T (s); must be <= tp.",
+                   lo=0.0, lo_open=True, hi=1e9)
+M0 = ParamSpec("m0", "int", 3, "Integer m0 >= 1 of Lemma 2 (decay mu1^-(m0+1)).",
+               lo=1, hi=M0_MAX)
+R = ParamSpec("r", "double_array", doc_default("(s+1)^n: [n, ..., 1]")(
+    lambda n: [float(math.comb(n, i)) for i in range(1, n + 1)]),
+    "r_1..r_n: s^n + r1 s^(n-1) + ... + rn must be Hurwitz (Lambda = J - r e1^T).",
+    length=per_state, length_text="order n")
+XHAT0 = ParamSpec("xhat0", "double_array", zeros, "Initial estimate xhat(0) (length n).",
+                  length=per_state, length_text="order n")
+AFTER_T = ParamSpec("after_T", "string", "constant_gains",
+                    "Gains from T on: constant_gains (g = r) | open_loop (g = 0).",
+                    choices=AFTER_T_CHOICES)
+OUTPUT_HOLD = ParamSpec("output_hold", "string", "linear",
+                        "Output between samples: linear (interpolate y_k-1 -> y_k) | zero "
+                        "(hold y_k-1).", choices=OUTPUT_HOLD_CHOICES)
+SUBSTEPS = ParamSpec("substeps", "int", 1, "RK4 sub-steps per sample period.",
+                     lo=1, hi=SUBSTEPS_MAX)
+GUARD_SWITCH = ParamSpec("guard.switch_before", "double", 0.0,
+                         _GUARD_DOC + "switch to the after-T gains this many seconds before T.",
+                         lo=0.0, hi=1e9)
+GUARD_FREEZE = ParamSpec("guard.freeze_before", "double", 0.01,
+                         _GUARD_DOC + "freeze the time-varying gains at their value this many "
+                         "seconds before T.", lo=0.0, hi=1e9)
+#: The observer's own parameters (the observer node adds the common ones and its loop settings).
+PARAMS = (T_SPEC, M0, R, XHAT0, AFTER_T, OUTPUT_HOLD, SUBSTEPS, GUARD_SWITCH, GUARD_FREEZE)
 
 _NAME_A = "system.a"
 _NAME_C = "system.c"
 _NAME_T = "T"
 _NAME_M0 = "m0"
 _NAME_R = "r"
-_NAME_XHAT0 = "xhat0"
-_NAME_AFTER = "after_T"
-_NAME_HOLD = "output_hold"
 _NAME_FREEZE = "guard.freeze_before"
 _NAME_SWITCH = "guard.switch_before"
-_NAME_SUB = "substeps"
 
 
 # ---------------------------------------------------------------------------
@@ -106,16 +132,17 @@ _NAME_SUB = "substeps"
 # ---------------------------------------------------------------------------
 
 def _check_system(a: Iterable[float], c: Iterable[float]) -> Tuple[np.ndarray, np.ndarray]:
-    a_arr = require_vector(_NAME_A, a, min_length=1)
-    c_arr = require_vector(_NAME_C, c, length=a_arr.size)
+    a_arr = np.array(SYSTEM_A.check(a))
+    n = ORDER.check(a_arr.size, where=f"{_NAME_A}: length (order n)")
+    c_arr = np.array(SYSTEM_C.check(c, n))
     return a_arr, c_arr
 
 
 def _check_gain_params(n: int, T: Optional[float], m0: int,
                        r: Iterable[float]) -> Tuple[Optional[float], int, np.ndarray]:
-    T_v = require_positive(_NAME_T, T) if T is not None else None
-    m0_v = require_int_range(_NAME_M0, m0, 1)
-    r_v = require_vector(_NAME_R, r, length=n)
+    T_v = T_SPEC.check(T) if T is not None else None
+    m0_v = M0.check(m0)
+    r_v = np.array(R.check(r, n))
     r_v = require_hurwitz(_NAME_R, r_v,
                           "s^n + r1 s^(n-1) + ... + rn (observer matrix Lambda = J - r e1^T, "
                           "errata 1)")
@@ -399,17 +426,17 @@ class PrescribedTimeObserver:
                  substeps: int = 1) -> None:
         M, Bxi, Dxi = observer_canonical_form(a, c)
         n = M.shape[0]
-        T_v, m0_v, r_v = _check_gain_params(n, require_positive(_NAME_T, T), m0, r)
-        xhat0_v = require_vector(_NAME_XHAT0, xhat0, length=n)
-        self.after_T: str = require_choice(_NAME_AFTER, after_T, AFTER_T_CHOICES)
-        self.output_hold: str = require_choice(_NAME_HOLD, output_hold, OUTPUT_HOLD_CHOICES)
-        fb = require_nonnegative(_NAME_FREEZE, freeze_before)
-        sb = require_nonnegative(_NAME_SWITCH, switch_before)
+        T_v, m0_v, r_v = _check_gain_params(n, T_SPEC.check(T), m0, r)
+        xhat0_v = np.array(XHAT0.check(xhat0, n))
+        self.after_T: str = AFTER_T.check(after_T)
+        self.output_hold: str = OUTPUT_HOLD.check(output_hold)
+        fb = GUARD_FREEZE.check(freeze_before)
+        sb = GUARD_SWITCH.check(switch_before)
         if not fb < T_v:
             raise ValueError(f"{_NAME_FREEZE}: must be >= 0 and < observer.T = {T_v!r}, got {fb!r}")
         if not sb < T_v:
             raise ValueError(f"{_NAME_SWITCH}: must be >= 0 and < observer.T = {T_v!r}, got {sb!r}")
-        self.substeps: int = require_int_range(_NAME_SUB, substeps, 1, SUBSTEPS_MAX)
+        self.substeps: int = SUBSTEPS.check(substeps)
 
         self.n: int = n
         self.T: float = T_v
@@ -502,7 +529,7 @@ class PrescribedTimeObserver:
         if xhat0 is None:
             x0 = self._xhat0.tolist()
         else:
-            x0 = require_vector(_NAME_XHAT0, xhat0, length=self.n).tolist()
+            x0 = XHAT0.check(xhat0, self.n)
         self._xi = _matvec(self._M, x0)
 
     @property

@@ -17,13 +17,44 @@ from typing import Sequence
 
 import numpy as np
 
-from .validation import (require_choice, require_finite, require_int_range, require_nonnegative,
-                         require_vector)
+from .params import ORDER, SYSTEM_A, SYSTEM_C, ParamSpec, per_state, zeros
 
-__all__ = ["Disturbance", "MeasurementNoise", "CanonicalPlant", "DISTURBANCE_TYPES", "NOISE_TYPES"]
+__all__ = ["Disturbance", "MeasurementNoise", "CanonicalPlant", "DISTURBANCE_TYPES", "NOISE_TYPES",
+           "PARAMS"]
 
 DISTURBANCE_TYPES = ("none", "example3", "sinusoids")
 NOISE_TYPES = ("none", "sine", "gaussian")
+SEED_MAX = 2**31 - 1
+
+X0 = ParamSpec("x0", "double_array", zeros, "Initial state x(0) of each episode (length n).",
+               length=per_state, length_text="order n")
+SUBSTEPS = ParamSpec("substeps", "int", 4, "RK4 sub-steps per sample period.", lo=1, hi=10000)
+D_TYPE = ParamSpec("disturbance.type", "string", "none",
+                   "Matched disturbance d(x, t): none | example3 (Ex. 3's F) | sinusoids.",
+                   choices=DISTURBANCE_TYPES)
+D_AMPLITUDES = ParamSpec("disturbance.amplitudes", "double_array", [0.0],
+                         "Amplitudes A_j of sum_j A_j sin(w_j t + phi_j).")
+D_FREQUENCIES = ParamSpec("disturbance.frequencies", "double_array", [0.0],
+                          "Frequencies w_j (rad/s) of the sinusoids.")
+D_PHASES = ParamSpec("disturbance.phases", "double_array", [0.0],
+                     "Phases phi_j (rad); ignored when disturbance.seed > 0 (phases drawn from "
+                     "the seed).")
+D_SEED = ParamSpec("disturbance.seed", "int", 0,
+                   "0: use disturbance.phases; > 0: draw the phases uniformly in [0, 2 pi) from "
+                   "this seed.", lo=0, hi=SEED_MAX)
+N_TYPE = ParamSpec("noise.type", "string", "none",
+                   "Output noise eta: none | sine (amplitude sin(frequency t + phase)) | gaussian.",
+                   choices=NOISE_TYPES)
+N_AMPLITUDE = ParamSpec("noise.amplitude", "double", 0.0, "Amplitude of the sine noise.")
+N_FREQUENCY = ParamSpec("noise.frequency", "double", 0.0, "Frequency (rad/s) of the sine noise.")
+N_PHASE = ParamSpec("noise.phase", "double", 0.0, "Phase (rad) of the sine noise.")
+N_STD = ParamSpec("noise.std", "double", 0.0, "Standard deviation of the gaussian noise.",
+                  lo=0.0, hi=1e9)
+N_SEED = ParamSpec("noise.seed", "int", 0, "Seed of the gaussian noise (per sample).",
+                   lo=0, hi=SEED_MAX)
+#: The plant's own parameters (the plant node adds the common ones and its loop settings).
+PARAMS = (X0, SUBSTEPS, D_TYPE, D_AMPLITUDES, D_FREQUENCIES, D_PHASES, D_SEED,
+          N_TYPE, N_AMPLITUDE, N_FREQUENCY, N_PHASE, N_STD, N_SEED)
 
 
 class Disturbance:
@@ -45,15 +76,22 @@ class Disturbance:
     def __init__(self, kind: str = "none", amplitudes: Sequence[float] = (),
                  frequencies: Sequence[float] = (), phases: Sequence[float] | None = None,
                  seed: int = 0, n: int | None = None) -> None:
-        self.kind = require_choice("disturbance.type", kind, DISTURBANCE_TYPES)
+        self.kind = D_TYPE.check(kind)
+        seed = D_SEED.check(seed)
         if kind == "example3" and n is not None and n < 2:
             raise ValueError("disturbance.type: 'example3' needs order n >= 2")
-        self.amplitudes = require_vector("disturbance.amplitudes", amplitudes)
-        self.frequencies = require_vector("disturbance.frequencies", frequencies,
-                                          length=self.amplitudes.size)
+        self.amplitudes = np.array(D_AMPLITUDES.check(amplitudes))
+        m = self.amplitudes.size
+        self.frequencies = np.array(D_FREQUENCIES.check(frequencies))
+        if self.frequencies.size != m:
+            raise ValueError(f"disturbance.frequencies: must have length {m} (one per "
+                             f"amplitude), got {self.frequencies.size}")
         if phases is None:
-            phases = np.random.default_rng(seed).uniform(0.0, 2 * np.pi, self.amplitudes.size)
-        self.phases = require_vector("disturbance.phases", phases, length=self.amplitudes.size)
+            phases = np.random.default_rng(seed).uniform(0.0, 2 * np.pi, m)
+        self.phases = np.array(D_PHASES.check(phases))
+        if self.phases.size != m:
+            raise ValueError(f"disturbance.phases: must have length {m} (one per amplitude), "
+                             f"got {self.phases.size}")
         if kind == "sinusoids" and self.amplitudes.size == 0:
             raise ValueError("disturbance.amplitudes: 'sinusoids' needs at least one term")
         self._terms = list(zip(self.amplitudes.tolist(), self.frequencies.tolist(),
@@ -93,12 +131,12 @@ class MeasurementNoise:
 
     def __init__(self, kind: str = "none", amplitude: float = 0.0, frequency: float = 0.0,
                  phase: float = 0.0, std: float = 0.0, seed: int = 0) -> None:
-        self.kind = require_choice("noise.type", kind, NOISE_TYPES)
-        self.amplitude = require_finite("noise.amplitude", amplitude)
-        self.frequency = require_finite("noise.frequency", frequency)
-        self.phase = require_finite("noise.phase", phase)
-        self.std = require_nonnegative("noise.std", std)
-        self.seed = require_int_range("noise.seed", seed, 0)
+        self.kind = N_TYPE.check(kind)
+        self.amplitude = N_AMPLITUDE.check(amplitude)
+        self.frequency = N_FREQUENCY.check(frequency)
+        self.phase = N_PHASE.check(phase)
+        self.std = N_STD.check(std)
+        self.seed = N_SEED.check(seed)
 
     def at(self, k: int, t: float) -> float:
         """Noise of sample k taken at time t."""
@@ -133,16 +171,16 @@ class CanonicalPlant:
     def __init__(self, a: Sequence[float], c: Sequence[float] | None = None,
                  disturbance: Disturbance | None = None, noise: MeasurementNoise | None = None,
                  substeps: int = 4) -> None:
-        self.a = require_vector("system.a", a, min_length=1)
-        self.n = self.a.size
+        self.a = np.array(SYSTEM_A.check(a))
+        self.n = ORDER.check(self.a.size, where="system.a: length (order n)")
         if c is None or (hasattr(c, "__len__") and len(c) == 0):
             c = np.eye(self.n)[0]
-        self.c = require_vector("system.c", c, length=self.n)
+        self.c = np.array(SYSTEM_C.check(c, self.n))
         if not np.any(self.c != 0):
             raise ValueError("system.c: the output vector must not be all zeros")
         self.disturbance = disturbance or Disturbance()
         self.noise = noise or MeasurementNoise()
-        self.substeps = require_int_range("plant.substeps", substeps, 1, 10000)
+        self.substeps = SUBSTEPS.check(substeps, where="plant.substeps")
         # plain-float copies for the one-state fast path of step()
         self._a_terms = [(i, ai) for i, ai in enumerate(self.a.tolist()) if ai != 0.0]
         self._d_scalar = None if self.disturbance.kind == "none" else self.disturbance.scalar
@@ -159,8 +197,8 @@ class CanonicalPlant:
 
         ``x`` is one state (n,) with a scalar ``u``, or a batch (n, N) with
         ``u`` scalar or (N,).  One state takes a plain-float path
-        (:meth:`_step_floats`, about 3x faster than numpy at n = 3, which
-        matters inside a 1 kHz loop); a batch takes the numpy path.  Both
+        (:meth:`_step_floats`, several times cheaper than numpy for a small state, which
+        matters inside a 1 kHz loop: docs/BENCHMARKS.md); a batch takes the numpy path.  Both
         perform the same floating-point operations in the same order.
         """
         x = np.array(x, dtype=float)

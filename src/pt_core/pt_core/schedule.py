@@ -21,10 +21,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .validation import require_nonnegative, require_positive
+from .params import ParamSpec
 
 __all__ = ["PHASE_PRESCRIBED", "PHASE_POST", "PHASE_ASYMPTOTIC", "PHASE_NAMES",
-           "MU_HARD_CAP", "PhaseSchedule"]
+           "MU_HARD_CAP", "PhaseSchedule", "TP", "GUARD_SWITCH", "GUARD_FREEZE", "GUARD_DOC"]
 
 PHASE_PRESCRIBED = 0  #: prescribed-time law, t < switch time
 PHASE_POST = 1        #: post-tp law (Remark 3 / Remark 6), t >= switch time
@@ -34,6 +34,16 @@ PHASE_NAMES = {PHASE_PRESCRIBED: "prescribed_time", PHASE_POST: "post_tp",
 
 #: Largest mu ever used when no freeze is configured (tp - t >= 1e-9 s).
 MU_HARD_CAP = 1e9
+
+GUARD_DOC = "Guard of the sampled loop near the singular time (see README, 'Guard'): "
+TP = ParamSpec("tp", "double", 6.0, "Prescribed time tp (s since the episode start).",
+               lo=0.0, lo_open=True, hi=1e9)
+GUARD_SWITCH = ParamSpec("guard.switch_before", "double", 0.0,
+                         GUARD_DOC + "switch to the post-tp law this many seconds before tp.",
+                         lo=0.0, hi=1e9)
+GUARD_FREEZE = ParamSpec("guard.freeze_before", "double", 0.01,
+                         GUARD_DOC + "evaluate the prescribed-time law at min(t, tp - "
+                         "freeze_before) (caps mu at 1/freeze_before).", lo=0.0, hi=1e9)
 
 
 @dataclass(frozen=True)
@@ -58,9 +68,9 @@ class PhaseSchedule:
     prefix: str = "guard"
 
     def __post_init__(self) -> None:
-        tp = require_positive("tp", self.tp)
-        sb = require_nonnegative(f"{self.prefix}.switch_before", self.switch_before)
-        fb = require_nonnegative(f"{self.prefix}.freeze_before", self.freeze_before)
+        tp = TP.check(self.tp)
+        sb = GUARD_SWITCH.check(self.switch_before, where=f"{self.prefix}.switch_before")
+        fb = GUARD_FREEZE.check(self.freeze_before, where=f"{self.prefix}.freeze_before")
         if sb >= tp:
             raise ValueError(f"{self.prefix}.switch_before: must be < tp = {tp}, got {sb}")
         if fb >= tp:

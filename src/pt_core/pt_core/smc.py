@@ -21,23 +21,42 @@ Note: :math:`s = z_n` of the order-n recursion, and the recursion computes
 
 from __future__ import annotations
 
-from typing import Sequence
+from math import comb
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .control import ControlOutput, check_state_length, check_u_max, saturate
-from .hfunc import check_h_params, h_and_dh, h_scalar
+from .control import ControlOutput, LawSpec, check_state_length, check_u_max, saturate
+from .hfunc import check_h_params, h_and_dh, h_scalar, h_shape_specs
 from .jet import chain_function
+from .params import ORDER, ParamSpec, doc_default
 from .schedule import PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
-from .validation import require_hurwitz, require_int_range, require_nonnegative, require_positive, require_vector
+from .validation import require_hurwitz
 
-__all__ = ["PTSlidingMode", "default_l_gains"]
+__all__ = ["PTSlidingMode", "default_l_gains", "LAW", "PARAMS"]
 
 
+@doc_default("(s+1)^(n-1)")
 def default_l_gains(n: int) -> list[float]:
     """l with l_1 + ... + s^(n-1) = (s + 1)^(n-1): binomial coefficients."""
-    from math import comb
     return [float(comb(n - 1, i - 1)) for i in range(1, n)]
+
+
+K = ParamSpec("smc.k", "double", 4.0, "Gain k of Theorem 3 (k > n; the default fits n = 3).",
+              lo=0.0, lo_open=True, hi=1e6)
+H_A, H_B = h_shape_specs("smc", "h in Theorem 3")
+DBAR = ParamSpec("smc.dbar", "double_array", doc_default("zeros(n+1)")(lambda n: [0.0] * (n + 1)),
+                 "Bound |F| <= dbar = c0 + sum c_i |x_i|: [c0, c1..cn].",
+                 length=lambda n: n + 1, length_text="n + 1: [c0, c1..cn]")
+L = ParamSpec("smc.l", "double_array", default_l_gains,
+              "Post-tp surface l_1..l_(n-1) (Remark 6), Hurwitz-checked.",
+              length=lambda n: n - 1, length_text="n - 1")
+BOUNDARY_LAYER = ParamSpec("smc.boundary_layer", "double", 0.0,
+                           "0: sign(s); > 0: sat(s / boundary_layer).", lo=0.0, hi=1e6)
+ALLOW_LOW_GAIN = ParamSpec("smc.allow_low_gain", "bool", False,
+                           "Accept k <= n (outside Theorem 3).")
+#: The law's parameters, as the controller declares them with ``law: smc``.
+PARAMS = (K, H_A, H_B, DBAR, L, BOUNDARY_LAYER, ALLOW_LOW_GAIN)
 
 
 class PTSlidingMode:
@@ -70,24 +89,24 @@ class PTSlidingMode:
                  switch_before: float = 0.0, freeze_before: float = 0.0,
                  boundary_layer: float = 0.0, u_max: float = 0.0,
                  allow_low_gain: bool = False) -> None:
-        self.n = require_int_range("order", n, 1, 50)
-        self.k = require_positive("smc.k", k)
+        self.n = ORDER.check(n)
+        self.k = K.check(k)
         if self.k <= self.n and not allow_low_gain:
             raise ValueError(f"smc.k: must be > order n = {self.n} (Theorem 3), got {self.k}"
                              " (set smc.allow_low_gain to override)")
         self.h_a, self.h_b = check_h_params(h_a, h_b, "smc")
-        c = require_vector("smc.dbar", dbar, length=self.n + 1)
-        if np.any(c < 0):
+        c = DBAR.check(dbar, self.n)
+        if any(ci < 0 for ci in c):
             raise ValueError(f"smc.dbar: coefficients of dbar = c0 + sum c_i |x_i| must be >= 0,"
-                             f" got {c.tolist()}")
-        self.dbar = tuple(c.tolist())
+                             f" got {c}")
+        self.dbar = tuple(c)
         if l is None or len(l) == 0:
             l = default_l_gains(self.n)
-        lv = require_vector("smc.l", l, length=self.n - 1)
+        lv = L.check(l, self.n)
         if self.n > 1:
             require_hurwitz("smc.l", lv[::-1], "l_1 + l_2 s + ... + l_(n-1) s^(n-2) + s^(n-1)")
-        self.l = tuple(lv.tolist())
-        self.boundary_layer = require_nonnegative("smc.boundary_layer", boundary_layer)
+        self.l = tuple(lv)
+        self.boundary_layer = BOUNDARY_LAYER.check(boundary_layer)
         self.u_max = check_u_max(u_max)
         self.schedule = PhaseSchedule(tp, switch_before, freeze_before)
         self._chain = chain_function(self.n, 1)
@@ -147,3 +166,15 @@ class PTSlidingMode:
         if self.u_max > 0.0:
             u = np.clip(u, -self.u_max, self.u_max)
         return u
+
+
+def _build(p: Mapping[str, Any]) -> PTSlidingMode:
+    return PTSlidingMode(p["order"], p["tp"], p["smc.k"], p["smc.h_a"], p["smc.h_b"],
+                         p["smc.dbar"], p["smc.l"], boundary_layer=p["smc.boundary_layer"],
+                         u_max=p["u_max"], allow_low_gain=p["smc.allow_low_gain"],
+                         switch_before=p["guard.switch_before"],
+                         freeze_before=p["guard.freeze_before"])
+
+
+LAW = LawSpec("smc", "Theorem 3: prescribed-time sliding mode, Remark 6 after tp", PARAMS,
+              _build, has_tp=lambda p: True)

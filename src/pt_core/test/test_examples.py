@@ -16,6 +16,7 @@ import pytest
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.metrics import compute_metrics
+from pt_core.nodes import resolve_params
 from pt_core.simulate import simulate_batch, simulate_continuous, simulate_sampled
 
 
@@ -91,7 +92,9 @@ def test_example1_guas(example_path):
     sel = (tr.t >= 10.0)
     slope = np.polyfit(tr.t[sel], np.log(nx[sel]), 1)[0]
     lin = copy.deepcopy(cfg)
-    lin.controller.update({"law": "linear", "linear.k": k})
+    lin.controller = resolve_params("controller", {**{n: v for n, v in cfg.controller.items()
+                                                      if not n.startswith("ntv.")},
+                                                   "law": "linear", "linear.k": k})
     tl = simulate_sampled(lin)
     dev = np.max(np.abs(tl.x - tr.x)) / np.max(np.abs(tr.x))
     print(f"\nEx. 1 GUAS: ||x(6)|| = {nx[6000]:.3g}, ||x(30)|| = {nx[-1]:.3g}, log-slope "

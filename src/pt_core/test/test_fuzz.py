@@ -34,7 +34,7 @@ from pt_core.config import build_controller  # noqa: E402
 from pt_core.hfunc import h_and_dh, h_scalar  # noqa: E402
 from pt_core.ntv import NTVStateFeedback  # noqa: E402
 from pt_core.observer import PrescribedTimeObserver, frozen_rate_factor  # noqa: E402
-from pt_core.params import resolve_params  # noqa: E402
+from pt_core.nodes import resolve_params  # noqa: E402
 from pt_core.plant import CanonicalPlant, Disturbance, MeasurementNoise  # noqa: E402
 from pt_core.smc import PTSlidingMode  # noqa: E402
 
@@ -182,8 +182,9 @@ def test_built_controllers_finite_around_tp(data, law, n):
     """The controllers the nodes build (default parameters of each law, the shipped guard)."""
     assume(law != "song2017" or n >= 2)
     tp = data.draw(log_uniform(0.1, 100.0))
-    p = {"order": n, "law": law, "tp": tp, "guard.freeze_before": 0.0,
-         "ntv.k": float(n + 1), "smc.k": float(n + 1)}
+    p = {"order": n, "law": law, "tp": tp, "guard.freeze_before": 0.0}
+    if law in ("ntv", "smc"):
+        p[f"{law}.k"] = float(n + 1)
     ctrl = build_controller(resolve_params("controller", p))
     x = data.draw(states(n, 6))
     for t in data.draw(st.lists(times(tp), min_size=1, max_size=6)):

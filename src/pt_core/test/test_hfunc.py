@@ -248,7 +248,7 @@ def test_derivative_closed_form_and_extremes():
 @pytest.mark.parametrize("a,b", [(1.0, 2.0), (1e-3, 1e-2), (1.0, 0.0), (1.0, -1.0), (-1.0, -2.0)])
 def test_invalid_shape_names_h_b(a, b):
     """b > a or b <= 0 is rejected, naming h_b and the rule."""
-    with pytest.raises(ValueError, match=r"h_b: must be"):
+    with pytest.raises(ValueError, match=r"h\.h_b: must (be <= h\.h_a|lie in \[1e-09, 1e\+06\])"):
         h(0.5, a, b)
     with pytest.raises(ValueError, match=r"ntv\.h_b"):
         check_h_params(a, b, "ntv")

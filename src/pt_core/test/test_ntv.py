@@ -250,9 +250,9 @@ def test_phase_schedule_rules():
     s0 = PhaseSchedule(6.0)
     assert s0.mu_cap == MU_HARD_CAP and s0.mu(6.0) == MU_HARD_CAP and s0.mu(7.0) == MU_HARD_CAP
     assert s0.mu(-1.0) == pytest.approx(1.0 / 7.0)
-    with pytest.raises(ValueError, match=r"guard\.switch_before: must be >= 0"):
+    with pytest.raises(ValueError, match=r"guard\.switch_before: must lie in \[0, 1e\+09\]"):
         PhaseSchedule(6.0, -0.1, 0.0)
-    with pytest.raises(ValueError, match=r"guard\.freeze_before: must be >= 0"):
+    with pytest.raises(ValueError, match=r"guard\.freeze_before: must lie in \[0, 1e\+09\]"):
         PhaseSchedule(6.0, 0.0, -1e-3)
     with pytest.raises(ValueError, match=r"guard\.switch_before: must be < tp"):
         PhaseSchedule(6.0, 6.0, 0.0)

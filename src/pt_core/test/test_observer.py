@@ -430,7 +430,7 @@ def test_guard_gains_finite(fb, sb, after_T):
 
 def test_guard_extreme_parameters_finite():
     # tiny T, large m0 and n: the overflow bound on delta keeps gains finite
-    for T in (1e-300, 1e-6, 1.0, 1e300):
+    for T in (1e-300, 1e-6, 1.0, 1e9):   # 1e9: the largest T the parameter's rule allows
         for m0 in (1, 100):
             n = 6
             r = hurwitz_r(-np.arange(1, n + 1))

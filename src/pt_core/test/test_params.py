@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from pt_core.config import ClosedLoopConfig, build_controller
-from pt_core.params import NODE_SPECS, flatten, load_params_file, parse_params, resolve_params
+from pt_core.nodes import node_specs, resolve_params
+from pt_core.paramfile import flatten, load_params_file, parse_params
 
 SHIPPED_STATE = ["example1_ntv", "example1_guas", "example1_song2017", "example3_smc_tp2",
                  "example3_smc_tp3", "example3_smc_tp4"]
@@ -102,13 +103,28 @@ def test_node_section_overrides_common():
 
 
 def test_order_dependent_defaults():
-    p = resolve_params("controller", {"order": 4})
+    p = resolve_params("controller", {"order": 4, "law": "smc"})
     assert p["system.a"] == [0.0] * 4 and p["smc.dbar"] == [0.0] * 5
-    assert p["smc.l"] == [1.0, 3.0, 3.0] and p["song2017.gains"] == [0.6] * 3
+    assert p["smc.l"] == [1.0, 3.0, 3.0]
+    assert resolve_params("controller", {"order": 4, "law": "song2017"})["song2017.gains"] == \
+        [0.6] * 3
     assert resolve_params("observer", {"order": 3})["r"] == [3.0, 3.0, 1.0]
     assert resolve_params("plant", {})["system.c"] == [1.0, 0.0, 0.0]
-    names = {s.name for s in NODE_SPECS["controller"]}
-    assert {"ntv.k", "ntv.k_post", "guard.freeze_before", "smc.dbar", "song2017.reading"} <= names
+
+
+def test_the_controller_has_only_the_selected_laws_parameters():
+    from pt_core.registry import LAWS
+    for name, law in LAWS.items():
+        names = {s.name for s in node_specs("controller", name)}
+        assert {"law", "tp", "guard.freeze_before", "u_max"} <= names
+        own = {s.name for s in law.params}
+        assert own <= names
+        for other in set(LAWS) - {name}:
+            assert not ({s.name for s in LAWS[other].params} & names)
+    # a parameter of another law is an error that names the law it belongs to
+    with pytest.raises(ValueError, match=r"unknown parameter\(s\) \['smc.k'\]; smc.k \(a "
+                                         r"parameter of law 'smc'\)"):
+        resolve_params("controller", {"law": "ntv", "smc.k": 4.0})
 
 
 @pytest.mark.parametrize("doc,match", [
@@ -140,11 +156,12 @@ BAD = [
     # unknown choices
     ({"controller": {"law": "pid"}}, r"controller\.law: must be one of"),
     ({"controller": {"feedback": "output"}}, r"controller\.feedback: must be one of"),
-    ({"controller": {"song2017.reading": "v4"}}, r"song2017\.reading: must be one of"),
+    ({"controller": {"law": "song2017", "song2017.reading": "v4"}},
+     r"song2017\.reading: must be one of"),
     ({"plant": {"noise.type": "pink"}}, r"plant\.noise\.type: must be one of"),
     ({"plant": {"disturbance.type": "gust"}}, r"plant\.disturbance\.type: must be one of"),
     # ranges: negative rates, guards, durations
-    ({"/**": {"rate_hz": -1000.0}}, r"rate_hz: must lie in \[1\.0, 100000\.0\]"),
+    ({"/**": {"rate_hz": -1000.0}}, r"rate_hz: must lie in \[1, 100000\]"),
     ({"/**": {"rate_hz": 0.0}}, r"rate_hz: must lie in"),
     ({"controller": {"guard.switch_before": -0.1}}, r"controller\.guard\.switch_before: must lie"),
     ({"controller": {"guard.freeze_before": -1e-3}}, r"controller\.guard\.freeze_before: must lie"),
@@ -166,7 +183,7 @@ BAD = [
     ({"controller": {"ntv.k": 3.0}}, r"ntv\.k: must be > order n = 3 when r = 1"),
     ({"controller": {"ntv.k": 0.0, "ntv.r": 0}}, r"ntv\.k: must be > 0"),
     ({"controller": {"ntv.h_a": 1.0, "ntv.h_b": 2.0}}, r"ntv\.h_b: must be <= ntv\.h_a"),
-    ({"controller": {"ntv.h_b": 0.0}}, r"ntv\.h_b: must be > 0"),
+    ({"controller": {"ntv.h_b": 0.0}}, r"ntv\.h_b: must lie in \[1e-09, 1e\+06\]"),
     ({"controller": {"law": "smc", "smc.k": 3.0}}, r"smc\.k: must be > order n = 3"),
     ({"controller": {"law": "smc", "smc.k": 4.0, "smc.h_a": 0.5}}, r"smc\.h_b"),
     ({"controller": {"law": "smc", "smc.k": 4.0, "smc.l": [1.0, -1.0]}}, r"smc\.l: .*Hurwitz"),

@@ -137,9 +137,9 @@ def test_default_l_is_binomial_and_hurwitz():
     ({"k": 2.0}, r"smc\.k: must be > order n = 2"),
     ({"k": -1.0}, r"smc\.k: must be > 0"),
     ({"h_a": 1.0, "h_b": 2.0}, r"smc\.h_b"),
-    ({"boundary_layer": -0.1}, r"smc\.boundary_layer: must be >= 0"),
+    ({"boundary_layer": -0.1}, r"smc\.boundary_layer: must lie in \[0, 1e\+06\]"),
     ({"switch_before": 2.0}, r"guard\.switch_before: must be < tp"),
-    ({"freeze_before": -0.1}, r"guard\.freeze_before: must be >= 0"),
+    ({"freeze_before": -0.1}, r"guard\.freeze_before: must lie in \[0, 1e\+09\]"),
 ])
 def test_invalid_parameters(kw, match):
     with pytest.raises(ValueError, match=match):

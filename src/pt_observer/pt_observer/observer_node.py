@@ -30,7 +30,7 @@ from pt_core.config import build_observer
 from pt_ros_common.health import Health
 from pt_ros_common.messages import ArrayPublisher, field_labels
 from pt_ros_common.node_main import run_node
-from pt_ros_common.parameters import NodeParameters
+from pt_ros_common.parameters import NODE_OPTIONS, NodeParameters
 from pt_ros_common.qos import STATUS_QOS, data_qos
 
 STATUS_LABELS = ["t", "phase", "g1"]
@@ -41,14 +41,15 @@ class ObserverNode(Node):
     """Integrates the observer between output samples and publishes the estimate."""
 
     def __init__(self) -> None:
-        super().__init__("observer")
+        super().__init__("observer", **NODE_OPTIONS)
         self.params = NodeParameters(self, "observer", build_observer, self._on_params)
+        self.params.configure()
         v = self.params.values
         self.obs = self.params.built
         self.lockstep = v["lockstep"]
         self.labels = field_labels("xhat", v["order"])
         self.health = Health(self, self._diag_values)
-        qos = data_qos(v["qos.reliability"])
+        qos = data_qos(self.params.deployment["qos.reliability"])
         self.pub = ArrayPublisher(self, "state_estimate", self.labels, qos)
         self.status_pub = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)
         self.create_subscription(Float64MultiArray, "output", self._on_output, qos)

@@ -40,7 +40,7 @@ from pt_core.simulate import sample_index, sample_time
 from pt_ros_common.health import DurationHistogram, Health, TimerStats
 from pt_ros_common.messages import ArrayPublisher, field_labels
 from pt_ros_common.node_main import run_node
-from pt_ros_common.parameters import NodeParameters
+from pt_ros_common.parameters import NODE_OPTIONS, NodeParameters
 from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos
 
 STATUS_LABELS = ["t", "k", "done", "u", "stale"]
@@ -51,8 +51,9 @@ class PlantNode(Node):
     """Simulates the plant and publishes its samples."""
 
     def __init__(self) -> None:
-        super().__init__("plant")
+        super().__init__("plant", **NODE_OPTIONS)
         self.params = NodeParameters(self, "plant", build_plant, self._on_params)
+        self.params.configure()
         v = self.params.values
         self.plant, self.x0 = self.params.built
         self.rate = v["rate_hz"]
@@ -61,7 +62,7 @@ class PlantNode(Node):
         self.n = v["order"]
         self.state_labels = field_labels("x", self.n)
         self.health = Health(self, self._diag_values)
-        qos = data_qos(v["qos.reliability"])
+        qos = data_qos(self.params.deployment["qos.reliability"])
         self.pub_state = ArrayPublisher(self, "state", self.state_labels, qos)
         self.pub_output = ArrayPublisher(self, "output", ["t", "y"], qos)
         self.pub_status = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)

@@ -164,8 +164,8 @@ class TimerStats:
 
     Jitter is |interval - period|, kept in a :class:`DurationHistogram`, so a
     tick costs O(1) and a report O(bins): reporting at 1 Hz never delays the
-    timer it measures (the percentiles of the last 60 s of intervals took about
-    3 ms at 1 kHz, in the timer's own thread, at every report).
+    timer it measures (percentiles of a list of the last intervals, computed in
+    the timer's own thread, cost it periods at 1 kHz: docs/BENCHMARKS.md).
 
     Parameters
     ----------

@@ -53,9 +53,8 @@ class ArrayPublisher:
     """Publisher of one topic of the convention, with fixed labels (the nodes' outputs).
 
     Builds the layout once, and skips building and publishing a sample while
-    no subscription is matched (a volatile topic delivers it to nobody):
-    about 8 us saved per unwatched topic and sample, a few percent of a
-    lockstep step.
+    no subscription is matched (a volatile topic delivers it to nobody), which
+    keeps unwatched outputs off the loop's time budget (docs/BENCHMARKS.md).
 
     Parameters
     ----------

@@ -1,25 +1,45 @@
-"""Declare a node's parameters from pt_core's specs and validate every change.
+"""Declare a node's parameters from their specs and validate every change, the rclpy way.
 
-:class:`NodeParameters` declares each :class:`pt_core.params.ParamSpec` with a
-``ParameterDescriptor`` (description, range, read-only), reads the resolved
-values, and registers an on-set callback that merges a proposed change into
-the current values and runs the node's pt_core builder on the result: a
-``ValueError`` from pt_core becomes the rejection reason, so ``ros2 param
-set`` reports exactly the rule that failed and the old value stays.
+:class:`NodeParameters` declares each :class:`pt_core.params.ParamSpec` of a node (pt_core's,
+for the controller only the selected law's, and the deployment ones of
+:mod:`pt_ros_common.deployment`) with a ``ParameterDescriptor`` derived from the spec
+(description, range, rule, read-only).  Then
+
+* **declaration never fails**: a start-up value (parameter file, ``-p``) that breaks its
+  rule, or an unknown name, is recorded, and the parameter keeps its default; the node
+  stays alive and :meth:`NodeParameters.configure` (the lifecycle ``configure``
+  transition) fails with every reason;
+* **on-set validates only** (``add_on_set_parameters_callback``): the proposed values must
+  pass their spec, and once configured the node's pt_core builder must accept the whole
+  new set; a ``ValueError`` becomes the rejection reason, so ``ros2 param set`` prints the
+  rule that failed and the old value stays;
+* **post-set applies** (``add_post_set_parameters_callback``): the accepted values are
+  rebuilt into the node's pt_core object and handed to ``on_change``.
+
+Nothing here reads private rclpy attributes: the start-up overrides are found by creating
+the node with ``automatically_declare_parameters_from_overrides=True``
+(:data:`NODE_OPTIONS`) and re-declaring each one with its descriptor.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from pt_core.params import NODE_SPECS, ParamSpec, is_ros_own, resolve_params
+from pt_core.nodes import LAW, node_specs, resolve_params
+from pt_core.params import ORDER, ParamSpec
 
-__all__ = ["NodeParameters", "descriptor_of", "BadParameterFile"]
+from .deployment import SPECS as DEPLOYMENT_SPECS
+from .deployment import is_ros_own
+
+__all__ = ["NodeParameters", "descriptor_of", "BadParameterFile", "NODE_OPTIONS"]
+
+#: Keyword arguments every pt_control node passes to ``Node.__init__``.
+NODE_OPTIONS = {"automatically_declare_parameters_from_overrides": True}
 
 _TYPES = {
     "int": ParameterType.PARAMETER_INTEGER,
@@ -35,22 +55,34 @@ class BadParameterFile(RuntimeError):
 
 
 def descriptor_of(spec: ParamSpec) -> ParameterDescriptor:
-    """The ``ParameterDescriptor`` of a spec (what ``ros2 param describe`` shows)."""
+    """The ``ParameterDescriptor`` of a spec (what ``ros2 param describe`` shows).
+
+    A closed range becomes ``floating_point_range`` / ``integer_range`` (which rclpy then
+    enforces too); every bound, open or closed, and the length rule of an array are in
+    ``additional_constraints`` as the sentence the rejection would give.
+    """
     d = ParameterDescriptor(name=spec.name, type=_TYPES[spec.kind], read_only=spec.read_only)
     text = spec.description
     if spec.choices:
         text += f" One of: {', '.join(spec.choices)}."
     d.description = text
-    if spec.kind == "double" and spec.lo is not None and spec.hi is not None:
+    rules = []
+    if spec.lo is not None or spec.hi is not None:
+        rules.append(spec.rule_text())
+    if spec.length is not None:
+        rules.append(f"length {spec.length_text or spec.length}")
+    d.additional_constraints = "; ".join(rules)
+    closed = spec.lo is not None and spec.hi is not None and not (spec.lo_open or spec.hi_open)
+    if closed and spec.kind == "double":
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
                                                      to_value=float(spec.hi), step=0.0)]
-    if spec.kind == "int" and spec.lo is not None and spec.hi is not None:
+    if closed and spec.kind == "int":
         d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
     return d
 
 
-def _ros_value(v: Any) -> Any:
-    return list(v) if isinstance(v, (list, tuple)) else v
+def _as_value(spec: ParamSpec, value: Any) -> Any:
+    return [float(v) for v in value] if spec.kind == "double_array" else value
 
 
 class NodeParameters:
@@ -59,18 +91,22 @@ class NodeParameters:
     Parameters
     ----------
     node : rclpy.node.Node
-        The node.
+        The node, created with :data:`NODE_OPTIONS`.
     kind : {"plant", "observer", "controller"}
-        Which spec list of :data:`pt_core.params.NODE_SPECS` to declare.
+        Whose specs to declare (:func:`pt_core.nodes.node_specs`).
     builder : callable
         ``builder(values) -> object``; raises ValueError on a bad combination.
     on_change : callable
-        ``on_change(values, built)`` after an accepted change.
+        ``on_change(values, built)`` after an accepted change, once configured.
 
-    Raises
-    ------
-    BadParameterFile
-        When the start-up values (parameter file, ``-p`` overrides) are invalid.
+    Attributes
+    ----------
+    errors : dict
+        ``{name: reason}`` of the start-up values that were refused.
+    values, built
+        The resolved pt_core parameters and the built object (after :meth:`configure`).
+    deployment : dict
+        The values of :mod:`pt_ros_common.deployment`'s parameters.
     """
 
     def __init__(self, node: Node, kind: str, builder: Callable[[Mapping[str, Any]], Any],
@@ -79,58 +115,131 @@ class NodeParameters:
         self._kind = kind
         self._builder = builder
         self._on_change = on_change
-        self._ready = False
-        specs = NODE_SPECS[kind]
+        self._declaring = True
+        self.configured = False
+        self.errors: dict[str, str] = {}
+        self.values: dict[str, Any] = {}
+        self.built: Any = None
         node.add_on_set_parameters_callback(self._on_set)
-        try:
-            order_spec = specs[0]
-            assert order_spec.name == "order"
-            n = node.declare_parameter("order", order_spec.default, descriptor_of(order_spec)).value
-            for spec in specs[1:]:
-                node.declare_parameter(spec.name, _ros_value(spec.default_for(n)),
-                                       descriptor_of(spec))
-        except Exception as exc:  # rclpy raises several exception types here
-            raise BadParameterFile(f"{node.get_name()}: invalid parameter: {exc}") from None
-        names = {s.name for s in specs}
-        unknown = sorted(p for p in node._parameter_overrides
-                         if p not in names and not is_ros_own(p))
+        node.add_post_set_parameters_callback(self._post_set)
+        overrides = {name: node.get_parameter(name).value
+                     for name in node.list_parameters([], 0).names if not is_ros_own(name)}
+        for name in overrides:
+            node.undeclare_parameter(name)
+        n = self._declare(ORDER, overrides)
+        law = self._declare(LAW, overrides, n) if kind == "controller" else None
+        self.specs: tuple[ParamSpec, ...] = node_specs(kind, law) + DEPLOYMENT_SPECS
+        for spec in self.specs:
+            if not node.has_parameter(spec.name):
+                self._declare(spec, overrides, n)
+        unknown = sorted(set(overrides) - {s.name for s in self.specs})
         if unknown:
-            raise BadParameterFile(f"{node.get_name()}: unknown parameter(s) {unknown} "
-                                   f"(see README, 'Parameters')")
-        self.values = self._read()
-        try:
-            self.built = builder(self.values)
-        except ValueError as exc:
-            raise BadParameterFile(f"{node.get_name()}: {exc}") from None
-        self._ready = True
+            self.errors["(unknown)"] = (f"unknown parameter(s) {unknown} for {kind}"
+                                        + (f" with law {law!r}" if law else "")
+                                        + " (see README, 'Parameters')")
+        self.deployment = {s.name: node.get_parameter(s.name).value for s in DEPLOYMENT_SPECS}
+        self._declaring = False
 
-    def _read(self) -> dict[str, Any]:
-        raw = {s.name: self._node.get_parameter(s.name).value for s in NODE_SPECS[self._kind]}
-        for s in NODE_SPECS[self._kind]:
-            if s.kind == "double_array":
-                raw[s.name] = [float(v) for v in raw[s.name]]
-        return resolve_params(self._kind, raw)
+    def _declare(self, spec: ParamSpec, overrides: Mapping[str, Any],
+                 n: Optional[int] = None) -> Any:
+        """Declare ``spec`` with its override if that passes the rule, else its default."""
+        order = n if n is not None else ORDER.default
+        value = spec.default_for(order)
+        if spec.name in overrides:
+            try:
+                value = spec.check(overrides[spec.name], n, strict=True)
+            except ValueError as exc:
+                self.errors[spec.name] = f"{self._kind}.{exc}"
+        value = _as_value(spec, value)
+        desc = descriptor_of(spec)
+        if spec.kind == "double_array" and not value:
+            # rclpy types an empty list as a byte array: declare by type, then set []
+            ro = desc.read_only
+            desc.read_only = False
+            self._node.declare_parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, desc,
+                                         ignore_override=True)
+            self._node.set_parameters([Parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, [])])
+            if ro:
+                desc.read_only = True
+                self._node.set_descriptor(spec.name, desc)
+        else:
+            self._node.declare_parameter(spec.name, value, desc, ignore_override=True)
+        return value
+
+    # -- configure ------------------------------------------------------------------------
+    def configure(self) -> Any:
+        """Check the declared values together and build the node's object.
+
+        Raises
+        ------
+        BadParameterFile
+            With every refused start-up value, or the builder's reason.
+        """
+        if self.errors:
+            raise BadParameterFile(f"{self._node.get_name()}: invalid parameter(s): "
+                                   + "; ".join(self.errors.values()))
+        try:
+            values = self._resolve(self._current())
+            built = self._builder(values)
+        except ValueError as exc:
+            raise BadParameterFile(f"{self._node.get_name()}: {exc}") from None
+        self.values, self.built = values, built
+        self.configured = True
+        return built
+
+    def unconfigure(self) -> None:
+        """Forget the built object (lifecycle ``cleanup``): changes are checked one by one."""
+        self.configured = False
+        self.built = None
+
+    def _current(self) -> dict[str, Any]:
+        return {s.name: self._node.get_parameter(s.name).value for s in self.specs}
+
+    def _resolve(self, raw: Mapping[str, Any]) -> dict[str, Any]:
+        spec = {s.name: s for s in self.specs}
+        model = {k: _as_value(spec[k], v) for k, v in raw.items()
+                 if k in spec and spec[k] not in DEPLOYMENT_SPECS}
+        return resolve_params(self._kind, model)
+
+    # -- changes --------------------------------------------------------------------------
+    def _proposed(self, params: Sequence[Parameter]) -> dict[str, Any]:
+        current = self._current()
+        for p in params:
+            if p.name in current:
+                current[p.name] = p.value
+        return current
 
     def _on_set(self, params: list[Parameter]) -> SetParametersResult:
-        if not self._ready:
+        """Validate a proposed change; never apply it here."""
+        if self._declaring:
             return SetParametersResult(successful=True)
-        proposed = dict(self.values)
-        for p in params:
-            if p.name not in proposed:
-                continue  # use_sim_time and other rclpy parameters
-            v = p.value
-            if p.type_ == Parameter.Type.DOUBLE_ARRAY:
-                v = [float(e) for e in v]
-            proposed[p.name] = v
+        specs = {s.name: s for s in self.specs}
         try:
-            proposed = resolve_params(self._kind, proposed)
-            built = self._builder(proposed)
+            n = self._node.get_parameter("order").value
+            for p in params:
+                if p.name in specs:
+                    specs[p.name].check(_as_value(specs[p.name], p.value)
+                                        if p.type_ == Parameter.Type.DOUBLE_ARRAY else p.value,
+                                        n, strict=True, where=f"{self._kind}.{p.name}")
+            if self.configured:
+                self._builder(self._resolve(self._proposed(params)))
         except ValueError as exc:
-            self._node.get_logger().warn(f"rejected parameter change: {exc}")
+            self._node.get_logger().warning(f"rejected parameter change: {exc}")
             return SetParametersResult(successful=False, reason=str(exc))
-        self.values = proposed
-        self.built = built
-        self._on_change(proposed, built)
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, params: list[Parameter]) -> None:
+        """Apply an accepted change (also called for declarations: ignored then)."""
+        if self._declaring:
+            return
+        for p in params:
+            self.errors.pop(p.name, None)   # a refused start-up value, now set right
+            if p.name in self.deployment:
+                self.deployment[p.name] = p.value
+        if not self.configured:
+            return
+        values = self._resolve(self._current())
+        self.values, self.built = values, self._builder(values)
+        self._on_change(values, self.built)
         changed = ", ".join(f"{p.name}={p.value}" for p in params)
         self._node.get_logger().info(f"parameters changed: {changed}")
-        return SetParametersResult(successful=True)

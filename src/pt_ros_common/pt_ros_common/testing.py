@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import rclpy
 
-from pt_core.params import NODE_SPECS
+from pt_core.nodes import node_specs
 
 from .domain import reserve_domain
 
@@ -26,7 +26,7 @@ def check_node_interface(node_class, kind: str, ros_args: tuple[str, ...] = ()) 
         try:
             services = {n for n, _ in node.get_service_names_and_types_by_node(kind, "/")}
             assert f"/{kind}/reset" in services and f"/{kind}/set_parameters" in services
-            assert {s.name for s in NODE_SPECS[kind]} <= set(node._parameters)
+            assert {s.name for s in node_specs(kind)} <= set(node.list_parameters([], 0).names)
             pubs = {t for t, _ in node.get_publisher_names_and_types_by_node(kind, "/")}
             assert f"/{kind}/status" in pubs and "/diagnostics" in pubs
         finally:
