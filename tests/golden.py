@@ -96,7 +96,7 @@ def samples_of_messages(msgs: Iterable) -> tuple[np.ndarray, np.ndarray]:
 
 def samples_of_bag(bag: Path | str, topic: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """``(t, values, labels)`` of a bag topic (labels without ``t``), unique by sample time."""
-    from pt_bringup.bag_io import read_array
+    from pt_bag.bag_io import read_array
     arr = read_array(bag, topic)
     t, v = unique_samples(arr.t, arr.data[:, 1:])
     return t, v, arr.labels[1:]

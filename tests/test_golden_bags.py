@@ -36,7 +36,7 @@ def _section(g: Golden, node: str) -> dict:
 def test_golden_bag_is_a_valid_jazzy_bag(key):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
-    from pt_bringup.bag_io import FLOAT64_MULTI_ARRAY, bag_topics, jazzy_typestore, read_metadata
+    from pt_bag.bag_io import FLOAT64_MULTI_ARRAY, bag_topics, jazzy_typestore, read_metadata
     from pt_core.config import ClosedLoopConfig
 
     g = GOLDEN[key]
@@ -49,6 +49,7 @@ def test_golden_bag_is_a_valid_jazzy_bag(key):
     assert meta["version"] == 9 and meta["ros_distro"] == "jazzy"
     assert meta["storage_identifier"] == "mcap"
     assert meta["relative_file_paths"] == [f"{g.name}.mcap"]
+    # recorded before record_node moved into pt_bag; new recordings say pt_bag.record_node
     assert meta["custom_data"]["recorder"] == "pt_bringup.record_node"
     assert meta["custom_data"]["golden_params"] == g.params.name
     names = ["/" + t for t in g.topics]
@@ -109,7 +110,7 @@ def _replay_example1(ros, params):
     ros.start("pt_controller", "controller_node", params)
     ros.wait_matched([control.sub])
     n = samples_of_bag(G1.bag, "state")[0].size
-    rep = start_process(ros, [executable("pt_bringup", "pt-replay"), G1.bag, "--topics",
+    rep = start_process(ros, [executable("pt_bag", "pt-replay"), G1.bag, "--topics",
                               "state", "--lockstep-with", "control", "--delay", "1.0"], "pt-replay")
     rc = wait_exit(ros, rep, 60.0, "pt-replay")
     assert rc == 0, ros.log(rep)
@@ -147,7 +148,7 @@ def test_changed_gain_breaks_example1_with_a_readable_diff(ros):
 
 def test_example2_observer_reproduces_golden_estimate(ros):
     """Recorded output and control, in sample order, into a fresh observer (lockstep)."""
-    from pt_bringup.bag_io import FLOAT64_MULTI_ARRAY, iter_raw, jazzy_typestore
+    from pt_bag.bag_io import FLOAT64_MULTI_ARRAY, iter_raw, jazzy_typestore
     from pt_ros_common.qos import DATA_QOS
     from std_msgs.msg import Float64MultiArray
 

@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ["pt_core", "pt_ros_common", "pt_plant_sim", "pt_observer", "pt_controller",
-            "pt_bringup"]
+            "pt_bag", "pt_bringup"]
 
 
 def _entry_points(pkg: str) -> dict[str, str]:

@@ -18,7 +18,7 @@ For each example of ``tests/golden.py`` (``GOLDEN``) it
 2. runs the example in lockstep with the real node processes of the colcon install tree
    (``controller_node``, ``observer_node`` for Example 2, ``plant_node``) started with
    exactly that file, on a private ROS domain, recorded by the project's recorder
-   ``ros2_ws/install/pt_bringup/lib/pt_bringup/record_node`` into a temporary bag (rosbag2
+   ``ros2_ws/install/pt_bag/lib/pt_bag/record_node`` into a temporary bag (rosbag2
    version 9, mcap, ``ros_distro: jazzy``, the publishers' QoS);
 3. checks the full recording: every sample present, and state, output, estimate and control
    equal to pt_core's ``simulate_sampled`` of the same file to 1e-12 relative (a golden bag
@@ -66,7 +66,7 @@ def decimate(src: Path | str, dst: Path | str, every: int,
     timestamps and CDR bytes. ``custom_data`` of ``src`` is kept and extended. Returns the
     messages written per topic.
     """
-    from pt_bringup.bag_io import (FLOAT64_MULTI_ARRAY, BagWriter, iter_raw, jazzy_typestore,
+    from pt_bag.bag_io import (FLOAT64_MULTI_ARRAY, BagWriter, iter_raw, jazzy_typestore,
                                    read_metadata, resolve_topic)
     from rosbags.highlevel import AnyReader
 
@@ -148,7 +148,7 @@ def record(g: Golden, params: Path, raw: Path, work: Path, timeout: float = 600.
     env = RosTestEnv(work)
     try:
         status = env.collect("/plant/status")
-        rec = start_process(env, [executable("pt_bringup", "record_node"), "--out", raw,
+        rec = start_process(env, [executable("pt_bag", "record_node"), "--out", raw,
                                   "--topics", *g.topics], "record_node")
         env.start("pt_controller", "controller_node", params)
         if g.uses_observer:

@@ -1,4 +1,4 @@
-"""ament_python package pt_bringup: Parameter files, launch files, demo runner and rosbag tools of pt_control."""
+"""ament_python package pt_bringup: Parameter files, launch files and the demo runner of pt_control."""
 
 from glob import glob
 
@@ -20,8 +20,8 @@ setup(
     zip_safe=True,
     maintainer="pt_control maintainers",
     maintainer_email="maintainers@pt-control.invalid",
-    description="Parameter files, launch files, demo runner and rosbag tools of pt_control.",
+    description="Parameter files, launch files and the demo runner of pt_control.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": ["record_node = pt_bringup.record_node:main", "pt-record = pt_bringup.record_node:main", "pt-replay = pt_bringup.replay:main", "pt-plot = pt_bringup.plot_bag:main", "pt-export = pt_bringup.export_bag:main", "demo = pt_bringup.demo:main"]},
+    entry_points={"console_scripts": ["demo = pt_bringup.demo:main"]},
 )

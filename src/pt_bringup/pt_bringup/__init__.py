@@ -1,1 +1,1 @@
-"""Bring-up tools of pt_control: bag recording, replay, plotting and export."""
+"""Bring-up of pt_control: the paper's parameter files, launch files and the demo runner."""

@@ -134,7 +134,7 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
     node.create_subscription(Float64MultiArray, "/plant/status", status.append, 100)
     try:
         print(f"demo: ROS_DOMAIN_ID={domain}, localhost discovery, logs in {out}")
-        procs.start("record_node", [_exe("pt_bringup", "record_node"), "--out", str(bag),
+        procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag),
                                     "--topics", *RECORDED])
         ros = ["--ros-args", "--params-file", str(params), *mode]
         procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
@@ -181,7 +181,7 @@ def _unique(arr) -> tuple[np.ndarray, np.ndarray]:
 
 def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) -> dict:
     """Metrics, plots and the pt_core cross-check of a recorded run."""
-    from pt_bringup.bag_io import read_array
+    from pt_bag.bag_io import read_array
     from pt_core.config import ClosedLoopConfig
     from pt_core.metrics import compute_metrics
     from pt_core.plotting import plot_run

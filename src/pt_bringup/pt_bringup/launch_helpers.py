@@ -31,7 +31,7 @@ def example_launch(default_config: str, with_observer: bool):
                               description="also record the topics with record_node"),
         DeclareLaunchArgument("bag", default_value="pt_control_bag",
                               description="bag directory when record:=true"),
-        Node(package="pt_bringup", executable="record_node", name="record_node",
+        Node(package="pt_bag", executable="record_node", name="record_node",
              arguments=["--out", LaunchConfiguration("bag")], output="screen",
              condition=IfCondition(LaunchConfiguration("record"))),
         Node(package="pt_controller", executable="controller_node", name="controller",

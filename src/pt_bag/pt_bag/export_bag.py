@@ -27,7 +27,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from pt_bringup.bag_io import (
+from pt_bag.bag_io import (
     CLOCK,
     DIAGNOSTIC_ARRAY,
     FLOAT64_MULTI_ARRAY,

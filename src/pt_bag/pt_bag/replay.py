@@ -53,14 +53,14 @@ from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
 
-from pt_bringup.bag_io import (
+from pt_bag.bag_io import (
     FLOAT64_MULTI_ARRAY,
     bag_connections,
     iter_raw,
     jazzy_typestore,
     resolve_topic,
 )
-from pt_bringup.record_node import (adapt_request_qos, import_message_type, keep_last_qos,
+from pt_bag.record_node import (adapt_request_qos, import_message_type, keep_last_qos,
                                     split_ros_args)
 
 __all__ = ["ReplayError", "LockstepTimeout", "parse_args", "parse_remaps", "main"]

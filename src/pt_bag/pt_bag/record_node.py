@@ -57,7 +57,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from pt_bringup.bag_io import STORAGE_PLUGINS, BagWriter, jazzy_typestore, qos_from_rclpy
+from pt_bag.bag_io import STORAGE_PLUGINS, BagWriter, jazzy_typestore, qos_from_rclpy
 
 __all__ = [
     "DEFAULT_TOPICS",
@@ -360,7 +360,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"pt-record: error: {out} exists already, not overwriting", file=sys.stderr)
             return 1
         writer = BagWriter(
-            out, storage=node.storage, custom_data={"recorder": "pt_bringup.record_node"}
+            out, storage=node.storage, custom_data={"recorder": "pt_bag.record_node"}
         )
         writer.open()
         node.start(writer)

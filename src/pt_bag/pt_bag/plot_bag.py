@@ -40,7 +40,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pt_bringup.bag_io import (  # noqa: E402
+from pt_bag.bag_io import (  # noqa: E402
     FLOAT64_MULTI_ARRAY,
     ArrayTopic,
     bag_topics,

@@ -28,10 +28,10 @@ HERE = Path(__file__).resolve().parent
 SRC = HERE.parent.parent
 PUBLISHER = HERE / "_publisher.py"
 SUBSCRIBER = HERE / "_subscriber.py"
-sys.path[:0] = [str(SRC / "pt_bringup"), str(SRC / "pt_ros_common"), str(SRC / "pt_core")]
+sys.path[:0] = [str(SRC / "pt_bag"), str(SRC / "pt_ros_common"), str(SRC / "pt_core")]
 
-from pt_bringup import bag_io  # noqa: E402
-from pt_bringup.bag_io import (  # noqa: E402
+from pt_bag import bag_io  # noqa: E402
+from pt_bag.bag_io import (  # noqa: E402
     CLOCK,
     DIAGNOSTIC_ARRAY,
     FLOAT64_MULTI_ARRAY,
@@ -60,7 +60,7 @@ def ros_env(tmp_path: Path):
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_HOME"] = str(tmp_path / "ros_home")
     env["PYTHONPATH"] = os.pathsep.join(
-        [str(SRC / "pt_core"), str(SRC / "pt_ros_common"), str(SRC / "pt_bringup")]
+        [str(SRC / "pt_core"), str(SRC / "pt_ros_common"), str(SRC / "pt_bag")]
         + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
     )
     env["PYTHONUNBUFFERED"] = "1"
@@ -216,7 +216,7 @@ def write_synthetic_bag(path: Path, n: int = 1000, rate: float = 1000.0,
 def record(procs: Procs, bag: Path, count: int, *extra: str,
            topics: tuple[str, ...] = ("state:3", "control:1")) -> tuple[dict, str, Any]:
     """Record ``count`` samples of the test publisher; return (publisher info, summary)."""
-    rec = procs.module("pt_bringup.record_node", "--out", bag, *extra)
+    rec = procs.module("pt_bag.record_node", "--out", bag, *extra)
     pub_args = [a for spec in topics for a in ("--topic", spec)]
     pub = procs.start(PUBLISHER, *pub_args, "--count", str(count), "--rate", "1000")
     rc, out, err = procs.finish(pub, timeout=30)
@@ -309,7 +309,7 @@ def test_record_sqlite3_with_namespace_param_override_and_duration(
     bag = tmp_path / "bag_db"
     n = 500
     rec = procs.module(
-        "pt_bringup.record_node", "--out", bag, "--topics", "state", "control",
+        "pt_bag.record_node", "--out", bag, "--topics", "state", "control",
         "--duration", "6",
         "--ros-args", "-r", "__ns:=/sim", "-p", "storage:=sqlite3",
     )
@@ -341,7 +341,7 @@ def test_export_csv(procs: Procs, tmp_path: Path) -> None:
     bag = tmp_path / "syn"
     write_synthetic_bag(bag, n=200, extras=True)
     out_dir = tmp_path / "csv"
-    rc, out, err = procs.finish(procs.module("pt_bringup.export_bag", bag, "--csv", out_dir))
+    rc, out, err = procs.finish(procs.module("pt_bag.export_bag", bag, "--csv", out_dir))
     assert rc == 0, err
     files = sorted(p.name for p in out_dir.iterdir())
     assert files == ["clock.csv", "control.csv", "controller__status.csv", "diagnostics.csv",
@@ -364,13 +364,13 @@ def test_export_csv(procs: Procs, tmp_path: Path) -> None:
 
 
 def test_plot_png(procs: Procs, tmp_path: Path) -> None:
-    from pt_bringup.plot_bag import find_marks
+    from pt_bag.plot_bag import find_marks
 
     bag = tmp_path / "syn"
     write_synthetic_bag(bag, n=1000, extras=True)
     assert find_marks(bag) == {"tp": 0.6, "T": 0.8}
     out_dir = tmp_path / "png"
-    rc, out, err = procs.finish(procs.module("pt_bringup.plot_bag", bag, "--out", out_dir,
+    rc, out, err = procs.finish(procs.module("pt_bag.plot_bag", bag, "--out", out_dir,
                                              "--tp", "0.5", "--dpi", "100"))
     assert rc == 0, err
     names = {"states.png", "control.png", "state_norm.png", "estimation_error.png"}
@@ -386,7 +386,7 @@ def test_replay_timed_with_remap_and_rate(procs: Procs, tmp_path: Path) -> None:
     write_synthetic_bag(bag, n=n)
     sub = procs.start(SUBSCRIBER, "--topic", "state", "--topic", "ctl",
                       "--expect", str(2 * n), "--timeout", "20")
-    rep = procs.module("pt_bringup.replay", bag, "--rate", "2.0", "--remap", "control:=ctl",
+    rep = procs.module("pt_bag.replay", bag, "--rate", "2.0", "--remap", "control:=ctl",
                        "--wait-subscribers", "1")
     rc, out, err = procs.finish(rep, timeout=25)
     assert rc == 0, err
@@ -409,7 +409,7 @@ def test_replay_topic_filter_as_fast_as_possible(procs: Procs, tmp_path: Path) -
     write_synthetic_bag(bag, n=1000)
     sub = procs.start(SUBSCRIBER, "--topic", "state", "--topic", "control",
                       "--expect", "1000", "--timeout", "20")
-    rep = procs.module("pt_bringup.replay", bag, "--rate", "0", "--topics", "state",
+    rep = procs.module("pt_bag.replay", bag, "--rate", "0", "--topics", "state",
                        "--wait-subscribers", "1")
     rc, rep_out, err = procs.finish(rep, timeout=25)
     assert rc == 0, err
@@ -429,7 +429,7 @@ def test_replay_lockstep(procs: Procs, tmp_path: Path) -> None:
     write_synthetic_bag(bag, n=n)
     echo = procs.start(SUBSCRIBER, "--topic", "state", "--echo-to", "control",
                        "--expect", str(n), "--timeout", "25")
-    rep = procs.module("pt_bringup.replay", bag, "--lockstep-with", "control",
+    rep = procs.module("pt_bag.replay", bag, "--lockstep-with", "control",
                        "--lockstep-timeout", "3")
     rc, out, err = procs.finish(rep, timeout=25)
     assert rc == 0, err
@@ -446,7 +446,7 @@ def test_replay_lockstep_timeout_is_an_error(procs: Procs, tmp_path: Path) -> No
     write_synthetic_bag(bag, n=100)
     echo = procs.start(SUBSCRIBER, "--topic", "state", "--echo-to", "control",
                        "--answers", "5", "--timeout", "25")
-    rep = procs.module("pt_bringup.replay", bag, "--topics", "state",
+    rep = procs.module("pt_bag.replay", bag, "--topics", "state",
                        "--lockstep-with", "control", "--lockstep-timeout", "1")
     rc, out, err = procs.finish(rep, timeout=25)
     assert rc == 3, (out, err)
@@ -458,7 +458,7 @@ def test_replay_lockstep_timeout_is_an_error(procs: Procs, tmp_path: Path) -> No
 def test_replay_without_answer_publisher_fails_clearly(procs: Procs, tmp_path: Path) -> None:
     bag = tmp_path / "syn"
     write_synthetic_bag(bag, n=10)
-    rep = procs.module("pt_bringup.replay", bag, "--lockstep-with", "answer",
+    rep = procs.module("pt_bag.replay", bag, "--lockstep-with", "answer",
                        "--wait-timeout", "1")
     rc, out, err = procs.finish(rep, timeout=20)
     assert rc == 1 and "no publisher on /answer" in err, err
@@ -470,8 +470,8 @@ def test_replay_without_answer_publisher_fails_clearly(procs: Procs, tmp_path: P
 def test_qos_conversion_and_helpers() -> None:
     from rosbags.interfaces import QosHistory, QosReliability
 
-    from pt_bringup.record_node import split_ros_args
-    from pt_bringup.replay import parse_remaps
+    from pt_bag.record_node import split_ros_args
+    from pt_bag.replay import parse_remaps
 
     class Dur:
         def __init__(self, ns: int) -> None:
