@@ -381,27 +381,31 @@ def test_plot_png(procs: Procs, tmp_path: Path) -> None:
 
 
 def test_replay_timed_with_remap_and_rate(procs: Procs, tmp_path: Path) -> None:
+    # 200 Hz, not 1 kHz: at --rate 2 the Python test subscriber then gets 800 messages/s,
+    # which it keeps up with on a loaded machine, so its receive times show the replay's
+    # timing (at 4000 messages/s it fell behind steadily and the span measured the
+    # subscriber: 1.1-1.4 s instead of 0.5 s).
     bag = tmp_path / "syn"
-    n = 1000  # 1 s at 1 kHz
-    write_synthetic_bag(bag, n=n)
+    n, rate = 200, 200.0  # 0.995 s of bag
+    write_synthetic_bag(bag, n=n, rate=rate)
     sub = procs.start(SUBSCRIBER, "--topic", "state", "--topic", "ctl",
                       "--expect", str(2 * n), "--timeout", "20")
     rep = procs.module("pt_bag.replay", bag, "--rate", "2.0", "--remap", "control:=ctl",
                        "--wait-subscribers", "1")
     rc, out, err = procs.finish(rep, timeout=25)
     assert rc == 0, err
-    assert "/control->/ctl=1000" in out and "/state=1000" in out, out
-    assert 0.45 < play_seconds(out) < 0.6, out  # 0.999 s of bag at rate 2
+    assert f"/control->/ctl={n}" in out and f"/state={n}" in out, out
+    assert 0.45 < play_seconds(out) < 0.6, out  # 0.995 s of bag at rate 2
     rc, out, err = procs.finish(sub)
     got = last_json(out)
     assert got["counts"] == {"state": n, "ctl": n}
     assert got["labels"] == {"state": "t,x1,x2,x3", "ctl": "t,u"}
-    for i in (0, 1, 500, n - 1):
-        assert got["data"]["state"][i] == [sample_t(i), *expected_values("state", i, 3)]
-        assert got["data"]["ctl"][i] == [sample_t(i), *expected_values("control", i, 1)]
+    for i in (0, 1, n // 2, n - 1):
+        assert got["data"]["state"][i] == [sample_t(i, rate), *expected_values("state", i, 3)]
+        assert got["data"]["ctl"][i] == [sample_t(i, rate), *expected_values("control", i, 1)]
     recv = np.array(got["recv"]["state"])
     span = recv[-1] - recv[0]
-    assert 0.35 < span < 0.8, span  # 0.999 s of bag at rate 2
+    assert 0.35 < span < 0.8, span  # 0.995 s of bag at rate 2
 
 
 def test_replay_topic_filter_as_fast_as_possible(procs: Procs, tmp_path: Path) -> None:
