@@ -6,18 +6,42 @@ Nothing here imports rclpy, so the readers work on any machine with
 Writing
 -------
 :class:`BagWriter` writes a rosbag2 bag of format version 9 (what Jazzy's
-``ros2 bag record`` writes), MCAP storage by default, SQLite3 on request.
-Compared to a plain :class:`rosbags.rosbag2.Writer` it
+``ros2 bag record`` writes), MCAP storage by default, SQLite3 on request,
+through rosbags' public API only: ``rosbags.rosbag2.Writer(path, version=9,
+storage_plugin=...)``, ``set_custom_data``, ``add_connection(...,
+offered_qos_profiles=...)``, ``write``, ``close``. That API already writes what
+Jazzy's readers use: in ``metadata.yaml`` version 9, ``storage_identifier``,
+the storage file, start, duration and message counts (per topic and per file),
+each topic's ``type``, ``serialization_format: cdr``, its
+``offered_qos_profiles`` in the version-9 spelling (a list of dicts,
+``history: unknown``, ``reliability: reliable``, infinite durations as
+``sec: 9223372036, nsec: 854775807``), ``type_description_hash`` (the RIHS01
+hash) and ``custom_data``; the same QoS and hash in the storage file (MCAP
+channel metadata; SQLite3 ``topics`` and ``message_definitions`` tables).
 
-* says ``ros_distro: jazzy`` in ``metadata.yaml``, in the metadata record
-  embedded in the MCAP file and in the SQLite3 ``schema`` table (rosbags
-  hard-codes ``rosbags``);
-* stores each topic's ``offered_qos_profiles`` (a list of QoS dicts in
-  ``metadata.yaml``, the YAML dump of that list inside the storage), in the
-  Jazzy spelling (``history: unknown``, ``reliability: reliable``, infinite
-  durations as ``sec: 9223372036, nsec: 854775807``);
-* adds the ``topic_type_hash`` key to each MCAP channel, as Jazzy's
-  ``rosbag2_storage_mcap`` does.
+The one thing it cannot say is the distribution: rosbags writes
+``ros_distro: rosbags``. :func:`_say_jazzy` rewrites it to ``jazzy`` after
+rosbags closed the bag, in ``metadata.yaml`` and, for SQLite3, in the
+database's ``schema`` table and its copy of the metadata (``metadata``
+table). ``tests`` pin the resulting ``metadata.yaml`` of both storages.
+
+What still differs from a bag of Jazzy's ``ros2 bag record`` (rosbag2 0.26):
+
+* MCAP, inside the ``.mcap`` file: the ``rosbag2`` metadata record (rosbags'
+  copy of ``metadata.yaml``) says ``ros_distro: rosbags``, and the channels
+  carry ``offered_qos_profiles`` but no ``topic_type_hash``. Rewriting either
+  means rewriting the whole file, so they stay. rosbag2 reads them only for a
+  bag without ``metadata.yaml`` (``ros2 bag info`` / ``play`` given the
+  ``.mcap`` file itself, ``ros2 bag reindex``) and then reports ``ros_distro:
+  rosbags`` and an empty ``type_description_hash``; a bag directory is read
+  from its ``metadata.yaml``. The MCAP header names the library
+  ``rosbags-<version>``.
+* The storage file is ``<bag>.mcap`` / ``<bag>.db3``; Jazzy names its first
+  file ``<bag>_0.mcap``. Readers follow ``relative_file_paths``.
+* MCAP messages have publish time = log (receive) time; Jazzy's recorder puts
+  the DDS source timestamp in the publish time.
+* ``metadata.yaml`` lists its keys alphabetically (yaml-cpp writes them in
+  declaration order).
 
 Reading
 -------
@@ -33,6 +57,8 @@ from __future__ import annotations
 
 import functools
 import math
+import sqlite3
+from contextlib import closing
 from dataclasses import dataclass, field
 from io import StringIO
 from pathlib import Path
@@ -42,7 +68,6 @@ import numpy as np
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import (
     Connection,
-    ConnectionExtRosbag2,
     Qos,
     QosDurability,
     QosHistory,
@@ -51,8 +76,6 @@ from rosbags.interfaces import (
     QosTime,
 )
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.rosbag2.storage_mcap import McapWriter, write_channel, write_string
-from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML
 
@@ -68,7 +91,6 @@ __all__ = [
     "jazzy_typestore",
     "make_qos",
     "qos_from_rclpy",
-    "qos_to_dict",
     "ns_to_qos_time",
     "bag_topics",
     "bag_connections",
@@ -178,24 +200,6 @@ def qos_from_rclpy(profile: Any) -> Qos:
     )
 
 
-def qos_to_dict(qos: Qos) -> dict[str, Any]:
-    """Return the Jazzy ``metadata.yaml`` dict of one QoS profile."""
-    return {
-        "history": qos.history.name.lower(),
-        "depth": qos.depth,
-        "reliability": qos.reliability.name.lower(),
-        "durability": qos.durability.name.lower(),
-        "deadline": {"sec": qos.deadline.sec, "nsec": qos.deadline.nsec},
-        "lifespan": {"sec": qos.lifespan.sec, "nsec": qos.lifespan.nsec},
-        "liveliness": qos.liveliness.name.lower(),
-        "liveliness_lease_duration": {
-            "sec": qos.liveliness_lease_duration.sec,
-            "nsec": qos.liveliness_lease_duration.nsec,
-        },
-        "avoid_ros_namespace_conventions": qos.avoid_ros_namespace_conventions,
-    }
-
-
 # ------------------------------------------------------------------------ writer
 
 
@@ -206,76 +210,44 @@ def _yaml() -> YAML:
     return yaml
 
 
-def _set_distro(metadata_text: str, distro: str) -> str:
-    """Return the serialized bag metadata with ``ros_distro`` replaced."""
-    data = _yaml().load(metadata_text)
-    if isinstance(data, dict):
-        info = data.get("rosbag2_bagfile_information", data)
-        info["ros_distro"] = distro
+def _dump(data: Any) -> str:
     out = StringIO()
     _yaml().dump(data, out)
-    return out.getvalue().strip()
+    return out.getvalue()
 
 
-class _JazzyMcapWriter(McapWriter):
-    """rosbags' MCAP storage writer that also stores ``topic_type_hash``."""
+def _say_jazzy(bag: Path) -> None:
+    """Replace the ``ros_distro: rosbags`` that rosbags writes by ``jazzy``.
 
-    def add_connection(self, connection: Connection, offered_qos_profiles: str) -> None:
-        """Add a channel with Jazzy's two metadata keys."""
-        from io import BytesIO
-
-        from rosbags.rosbag2.storage_mcap import Channel
-
-        metadata = BytesIO()
-        write_string(metadata, "offered_qos_profiles")
-        write_string(metadata, offered_qos_profiles)
-        write_string(metadata, "topic_type_hash")
-        write_string(metadata, connection.digest)
-        self.channels.append(
-            Channel(
-                connection.id,
-                connection.msgtype,
-                connection.topic,
-                cast(ConnectionExtRosbag2, connection.ext).serialization_format,
-                metadata.getvalue(),
-            )
-        )
-        self.channel_stats[connection.id] = 0
-        write_channel(self.chunk.bio, self.channels[-1], self.schemas)
-
-
-class _JazzyWriter(Writer):
-    """rosbags ``Writer`` whose bags say ``ros_distro: jazzy`` everywhere."""
-
-    STORAGE_PLUGINS = {
-        StoragePlugin.SQLITE3: Sqlite3Writer,
-        StoragePlugin.MCAP: _JazzyMcapWriter,
-    }
-    distro = ROS_DISTRO
-
-    def close(self) -> None:
-        """Close the storage and write a ``metadata.yaml`` naming the distro."""
-        storage = self.storage
-        assert storage is not None
-        storage_close = storage.close
-        distro = self.distro
-
-        def close_storage(version: int, metadata: str) -> None:
-            if isinstance(storage, Sqlite3Writer):
-                storage.cursor.execute("UPDATE schema SET ros_distro = ?", (distro,))
-            storage_close(version, _set_distro(metadata, distro))
-
-        storage.close = close_storage  # type: ignore[method-assign]
-        super().close()
-        text = self.metapath.read_text("utf8")
-        tmp = self.metapath.with_suffix(".yaml.tmp")
-        tmp.write_text(_set_distro(text, distro) + "\n", "utf8")
-        tmp.replace(self.metapath)
+    Called once rosbags' ``Writer.close`` has finished the bag: rewrites
+    ``metadata.yaml`` (atomically) and, for SQLite3 storage, the ``schema``
+    table's ``ros_distro`` and the ``metadata`` table's copy of the metadata,
+    which is what Jazzy's recorder writes there. This is the only place that
+    edits what rosbags wrote; see the module docstring for what is left as
+    rosbags wrote it.
+    """
+    path = bag / "metadata.yaml"
+    data = _yaml().load(path.read_text("utf8"))
+    info = data["rosbag2_bagfile_information"]
+    info["ros_distro"] = ROS_DISTRO
+    tmp = path.with_suffix(".yaml.tmp")
+    tmp.write_text(_dump(data), "utf8")
+    tmp.replace(path)
+    if info["storage_identifier"] != "sqlite3":
+        return
+    for name in info["relative_file_paths"]:
+        with closing(sqlite3.connect(bag / name)) as db, db:
+            db.execute("UPDATE schema SET ros_distro = ?", (ROS_DISTRO,))
+            for row, text in db.execute("SELECT id, metadata FROM metadata").fetchall():
+                copy = _yaml().load(text)
+                copy["ros_distro"] = ROS_DISTRO
+                db.execute("UPDATE metadata SET metadata = ? WHERE id = ?",
+                           (_dump(copy).strip(), row))
 
 
 @dataclass
 class BagWriter:
-    """Write a rosbag2 bag (version 9, Jazzy flavoured); use as a context manager.
+    """Write a rosbag2 bag (version 9, ``ros_distro: jazzy``); use as a context manager.
 
     Parameters
     ----------
@@ -305,7 +277,7 @@ class BagWriter:
             raise ValueError(
                 f"storage: must be one of {sorted(STORAGE_PLUGINS)}, got {self.storage!r}"
             ) from None
-        self._writer = _JazzyWriter(self.path, version=9, storage_plugin=plugin)
+        self._writer = Writer(self.path, version=9, storage_plugin=plugin)
         for key, value in self.custom_data.items():
             self._writer.set_custom_data(key, value)
         self._connections: dict[str, Connection] = {}
@@ -324,6 +296,7 @@ class BagWriter:
         if self._open:
             self._open = False
             self._writer.close()
+            _say_jazzy(self.path)
 
     def abort(self) -> None:
         """Give up without writing metadata (after an error)."""

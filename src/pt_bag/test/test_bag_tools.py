@@ -294,13 +294,13 @@ def test_record_mcap_no_loss_metadata_and_both_readers(procs: Procs, tmp_path: P
             counts[channel.topic] = i + 1
         assert counts == {"/state": n, "/control": n}
         for channel in summary_rec.channels.values():
-            assert channel.metadata["topic_type_hash"] == info["type_hash"][channel.topic]
             profiles = YAML(typ="safe").load(channel.metadata["offered_qos_profiles"])
-            assert set(profiles[0]) == QOS_KEYS
+            assert profiles == topics[channel.topic]["topic_metadata"]["offered_qos_profiles"]
         f.seek(0)
         records = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    # the copy inside the mcap file: as metadata.yaml but for ros_distro (bag_io's docstring)
     embedded = YAML(typ="safe").load(records["rosbag2"]["serialized_metadata"])
-    assert embedded["ros_distro"] == "jazzy" and embedded["version"] == 9
+    assert embedded == {**meta, "ros_distro": "rosbags"}
 
 
 def test_record_sqlite3_with_namespace_param_override_and_duration(
@@ -472,25 +472,28 @@ def test_replay_without_answer_publisher_fails_clearly(procs: Procs, tmp_path: P
 
 
 def test_qos_conversion_and_helpers() -> None:
-    from rosbags.interfaces import QosHistory, QosReliability
+    from rclpy.duration import Duration
+    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
+                           ReliabilityPolicy)
+    from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                    QosTime)
 
     from pt_bag.record_node import split_ros_args
     from pt_bag.replay import parse_remaps
 
-    class Dur:
-        def __init__(self, ns: int) -> None:
-            self.nanoseconds = ns
-
-    class Profile:  # what rclpy reports for a Fast DDS publisher
-        history, depth, reliability, durability, liveliness = 3, 0, 2, 1, 1
-        deadline = lifespan = liveliness_lease_duration = Dur(2**63 - 1)
-        avoid_ros_namespace_conventions = False
-
-    qos = bag_io.qos_from_rclpy(Profile())
-    assert qos.history == QosHistory.UNKNOWN and qos.reliability == QosReliability.BEST_EFFORT
-    d = bag_io.qos_to_dict(qos)
-    assert d["durability"] == "transient_local" and d["history"] == "unknown"
-    assert d["lifespan"] == {"sec": 9223372036, "nsec": 854775807}
+    inf = Duration(nanoseconds=2**63 - 1)
+    offered = QoSProfile(  # what rclpy reports for a Fast DDS publisher
+        history=HistoryPolicy.UNKNOWN, depth=0, reliability=ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL, liveliness=LivelinessPolicy.AUTOMATIC,
+        deadline=inf, lifespan=inf, liveliness_lease_duration=inf)
+    qos = bag_io.qos_from_rclpy(offered)
+    assert qos.history == QosHistory.UNKNOWN and qos.depth == 0
+    assert qos.reliability == QosReliability.BEST_EFFORT
+    assert qos.durability == QosDurability.TRANSIENT_LOCAL
+    assert qos.liveliness == QosLiveliness.AUTOMATIC
+    assert qos.deadline == qos.lifespan == qos.liveliness_lease_duration == QosTime(
+        9223372036, 854775807)
+    assert qos == bag_io.make_qos("best_effort", "transient_local")
     assert split_ros_args(["--out", "b", "--ros-args", "-r", "a:=b", "--", "x:=y"]) == (
         ["--out", "b", "x:=y"], ["--ros-args", "-r", "a:=b", "--"])
     assert parse_remaps(["control:=ctl", "/a/b:=/c"]) == {"/control": "ctl", "/a/b": "/c"}
