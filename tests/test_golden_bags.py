@@ -86,7 +86,7 @@ def test_golden_bag_is_a_valid_jazzy_bag(key):
         f.seek(0)
         records = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
     # the copy of metadata.yaml inside the mcap file; its ros_distro is "rosbags" in bags of
-    # the public-API writer (pt_bag.bag_io's docstring), "jazzy" in the stored golden bags
+    # the public-API writer (pt_bag.bag_writer's docstring), "jazzy" in the stored golden bags
     embedded = yaml.safe_load(records["rosbag2"]["serialized_metadata"])
     assert embedded["ros_distro"] in ("jazzy", "rosbags")
     assert {**embedded, "ros_distro": "jazzy"} == meta

@@ -23,7 +23,7 @@ For each example of ``tests/golden.py`` (``GOLDEN``) it
 3. checks the full recording: every sample present, and state, output, estimate and control
    equal to pt_core's ``simulate_sampled`` of the same file to 1e-12 relative (a golden bag
    must be right, not just reproducible);
-4. **decimates** it (:func:`decimate`): a new bag written with ``bag_io.BagWriter`` with
+4. **decimates** it (:func:`decimate`): a new bag written with ``bag_writer.BagWriter`` with
    the same connections (type, definition, RIHS01 hash, offered QoS) and the recorder's
    receive timestamps, holding every ``every``-th sample time of the recorded topics
    (lockstep retransmissions of a sample are dropped), and ``custom_data`` saying where it
@@ -66,8 +66,9 @@ def decimate(src: Path | str, dst: Path | str, every: int,
     timestamps and CDR bytes. ``custom_data`` of ``src`` is kept and extended. Returns the
     messages written per topic.
     """
-    from pt_bag.bag_io import (FLOAT64_MULTI_ARRAY, BagWriter, iter_raw, jazzy_typestore,
-                                   read_metadata, resolve_topic)
+    from pt_bag.bag_io import (FLOAT64_MULTI_ARRAY, iter_raw, jazzy_typestore, read_metadata,
+                               resolve_topic)
+    from pt_bag.bag_writer import BagWriter
     from rosbags.highlevel import AnyReader
 
     if every < 1:

@@ -57,7 +57,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from pt_bag.bag_io import STORAGE_PLUGINS, BagWriter, jazzy_typestore, qos_from_rclpy
+from pt_bag.bag_io import jazzy_typestore
+from pt_bag.bag_writer import STORAGE_PLUGINS, BagWriter, qos_from_rclpy
 
 __all__ = [
     "DEFAULT_TOPICS",

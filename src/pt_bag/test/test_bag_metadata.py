@@ -1,9 +1,9 @@
-"""What ``bag_io.BagWriter`` writes, pinned key by key (no ROS processes).
+"""What ``bag_writer.BagWriter`` writes, pinned key by key (no ROS processes).
 
 ``metadata.yaml`` is what Jazzy's ``ros2 bag info`` / ``play`` read for a bag directory, so
 every key and value of it is pinned here for both storages, parsed with PyYAML (not the
 ruamel.yaml that wrote it). The storage files are checked too: the SQLite3 tables Jazzy
-reads, and for MCAP what the module docstring of ``bag_io`` lists as left as rosbags wrote
+reads, and for MCAP what the module docstring of ``bag_writer`` lists as left as rosbags wrote
 it (the embedded copy of the metadata says ``ros_distro: rosbags``, channels carry no
 ``topic_type_hash``), so that the docstring cannot drift from the files.
 """
@@ -21,14 +21,8 @@ import yaml
 SRC = Path(__file__).resolve().parents[2]
 sys.path[:0] = [str(SRC / "pt_bag")]
 
-from pt_bag.bag_io import (  # noqa: E402
-    CLOCK,
-    FLOAT64_MULTI_ARRAY,
-    BagWriter,
-    jazzy_typestore,
-    make_qos,
-    read_array,
-)
+from pt_bag.bag_io import CLOCK, FLOAT64_MULTI_ARRAY, jazzy_typestore, read_array  # noqa: E402
+from pt_bag.bag_writer import BagWriter, make_qos  # noqa: E402
 
 #: The type hashes of the live Jazzy topics (``get_publishers_info_by_topic`` of an rclpy
 #: 7.1.6 publisher of each type); the recorder test compares against the live hash too.

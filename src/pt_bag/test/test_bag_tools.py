@@ -30,16 +30,15 @@ PUBLISHER = HERE / "_publisher.py"
 SUBSCRIBER = HERE / "_subscriber.py"
 sys.path[:0] = [str(SRC / "pt_bag"), str(SRC / "pt_ros_common"), str(SRC / "pt_core")]
 
-from pt_bag import bag_io  # noqa: E402
+from pt_bag import bag_io, bag_writer  # noqa: E402
 from pt_bag.bag_io import (  # noqa: E402
     CLOCK,
     DIAGNOSTIC_ARRAY,
     FLOAT64_MULTI_ARRAY,
-    BagWriter,
-    make_qos,
     read_array,
     read_metadata,
 )
+from pt_bag.bag_writer import BagWriter, make_qos  # noqa: E402
 
 QOS_KEYS = {
     "history", "depth", "reliability", "durability", "deadline", "lifespan",
@@ -486,14 +485,14 @@ def test_qos_conversion_and_helpers() -> None:
         history=HistoryPolicy.UNKNOWN, depth=0, reliability=ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL, liveliness=LivelinessPolicy.AUTOMATIC,
         deadline=inf, lifespan=inf, liveliness_lease_duration=inf)
-    qos = bag_io.qos_from_rclpy(offered)
+    qos = bag_writer.qos_from_rclpy(offered)
     assert qos.history == QosHistory.UNKNOWN and qos.depth == 0
     assert qos.reliability == QosReliability.BEST_EFFORT
     assert qos.durability == QosDurability.TRANSIENT_LOCAL
     assert qos.liveliness == QosLiveliness.AUTOMATIC
     assert qos.deadline == qos.lifespan == qos.liveliness_lease_duration == QosTime(
         9223372036, 854775807)
-    assert qos == bag_io.make_qos("best_effort", "transient_local")
+    assert qos == make_qos("best_effort", "transient_local")
     assert split_ros_args(["--out", "b", "--ros-args", "-r", "a:=b", "--", "x:=y"]) == (
         ["--out", "b", "x:=y"], ["--ros-args", "-r", "a:=b", "--"])
     assert parse_remaps(["control:=ctl", "/a/b:=/c"]) == {"/control": "ctl", "/a/b": "/c"}
