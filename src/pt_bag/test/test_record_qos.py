@@ -1,0 +1,54 @@
+"""The recorder's QoS rule (``record_node.adapt_request_qos``) over mixed publishers.
+
+rosbag2's rule (``adapt_request_to_offers``): a subscription is reliable only if *all*
+publishers offer reliable, transient local only if *all* offer it -- a reliable reader
+matches no best-effort writer, a transient-local reader no volatile one, so one such
+publisher must turn the request down or its messages are lost. No ROS processes: the
+publisher profiles are real ``rclpy.qos.QoSProfile`` objects, as
+``get_publishers_info_by_topic`` reports them.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+SRC = Path(__file__).resolve().parents[2]
+sys.path[:0] = [str(SRC / "pt_bag")]
+
+from pt_bag.record_node import QUEUE_DEPTH, adapt_request_qos  # noqa: E402
+
+R, B = ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT
+TL, V = DurabilityPolicy.TRANSIENT_LOCAL, DurabilityPolicy.VOLATILE
+
+
+def offered(reliability: ReliabilityPolicy, durability: DurabilityPolicy) -> QoSProfile:
+    """A publisher's profile as discovery reports it (history unknown, depth 0)."""
+    return QoSProfile(history=HistoryPolicy.UNKNOWN, depth=0, reliability=reliability,
+                      durability=durability)
+
+
+@pytest.mark.parametrize("publishers, reliability, durability", [
+    pytest.param([(R, V)], R, V, id="one reliable"),
+    pytest.param([(R, V), (R, V), (R, V)], R, V, id="all reliable"),
+    pytest.param([(R, V), (B, V), (R, V)], B, V, id="one best-effort among reliable"),
+    pytest.param([(B, V), (B, V)], B, V, id="all best-effort"),
+    pytest.param([(R, TL), (R, TL)], R, TL, id="all transient-local"),
+    pytest.param([(R, TL), (R, V)], R, V, id="mixed durability"),
+    pytest.param([(R, TL), (B, TL)], B, TL, id="transient-local, mixed reliability"),
+    pytest.param([(B, TL), (R, V)], B, V, id="both mixed"),
+    pytest.param([], B, V, id="no publishers"),
+])
+def test_request_is_the_weakest_offer(publishers, reliability, durability) -> None:
+    # a generator, as the recorder passes it
+    qos = adapt_request_qos(offered(r, d) for r, d in publishers)
+    assert (qos.reliability, qos.durability) == (reliability, durability)
+    assert qos.history == HistoryPolicy.KEEP_LAST and qos.depth == QUEUE_DEPTH
+
+
+def test_depth_is_the_callers() -> None:
+    qos = adapt_request_qos([offered(R, V)], depth=7)
+    assert (qos.history, qos.depth) == (HistoryPolicy.KEEP_LAST, 7)
