@@ -10,8 +10,9 @@ RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       python3-numpy python3-scipy python3-yaml python3-matplotlib python3-pip \
  && rm -rf /var/lib/apt/lists/*
-# rosbags (pure Python, for record_node and the bag tools) is not packaged for Ubuntu 24.04
-RUN pip3 install --no-cache-dir --break-system-packages rosbags==0.11.9
+# rosbags (pure Python, for pt_bag: record_node and the bag tools) is not packaged for Ubuntu
+# 24.04; the range is requirements-python.txt's
+RUN pip3 install --no-cache-dir --break-system-packages "rosbags>=0.11.6,<0.12"
 
 WORKDIR /ws
 COPY src/ src/
