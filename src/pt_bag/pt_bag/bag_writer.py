@@ -183,6 +183,11 @@ def _say_jazzy(bag: Path) -> None:
     which is what Jazzy's recorder writes there. This is the only place that
     edits what rosbags wrote; see the module docstring for what is left as
     rosbags wrote it.
+
+    Parameters
+    ----------
+    bag
+        The bag directory, closed by rosbags.
     """
     path = bag / "metadata.yaml"
     data = metadata_yaml().load(path.read_text("utf8"))

@@ -61,7 +61,7 @@ from pt_bag.bag_io import (
     resolve_topic,
 )
 from pt_bag.record_node import (adapt_request_qos, import_message_type, keep_last_qos,
-                                    split_ros_args)
+                                split_ros_args)
 
 __all__ = ["ReplayError", "LockstepTimeout", "parse_args", "parse_remaps", "main"]
 

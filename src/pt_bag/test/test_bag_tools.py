@@ -297,7 +297,7 @@ def test_record_mcap_no_loss_metadata_and_both_readers(procs: Procs, tmp_path: P
             assert profiles == topics[channel.topic]["topic_metadata"]["offered_qos_profiles"]
         f.seek(0)
         records = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
-    # the copy inside the mcap file: as metadata.yaml but for ros_distro (bag_io's docstring)
+    # the copy inside the mcap file: as metadata.yaml but for ros_distro (bag_writer's docstring)
     embedded = YAML(typ="safe").load(records["rosbag2"]["serialized_metadata"])
     assert embedded == {**meta, "ros_distro": "rosbags"}
 
