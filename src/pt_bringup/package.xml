@@ -21,6 +21,8 @@
   <exec_depend>pt_observer</exec_depend>
   <exec_depend>pt_controller</exec_depend>
 
+  <test_depend>python3-pytest</test_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

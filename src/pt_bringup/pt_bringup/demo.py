@@ -11,7 +11,8 @@ a private ROS domain (localhost discovery), runs one lockstep episode, stops
 the recorder, and writes into ``runs/<timestamp>-<example>/``: the bag
 (``bag/``), the PNG figures, ``metrics.json`` and ``trajectory.csv``.  It
 prints the metrics table, and checks the recorded control sequence against
-pt_core's sampled-data simulation of the same parameter file.
+pt_core's sampled-data simulation of the same parameter file (exit code 1 when a sample is
+missing or a control differs by more than 1e-12 relative).
 """
 
 from __future__ import annotations
@@ -222,8 +223,29 @@ def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) ->
     return m
 
 
+#: Lockstep runs equal pt_core's ``simulate_sampled`` (bit for bit; the tests require 1e-12).
+REFERENCE_RTOL = 1e-12
+
+
+def reference_failure(metrics: dict) -> str | None:
+    """Why the recorded run fails the check against pt_core, or ``None`` (also when unchecked).
+
+    The run must hold every sample of the simulation and its controls must agree to
+    :data:`REFERENCE_RTOL` relative.
+    """
+    if "samples_recorded_vs_pt_core" not in metrics:
+        return None
+    got, want = metrics["samples_recorded_vs_pt_core"].split("/")
+    if got != want:
+        return f"{got} of the {want} samples of pt_core's simulation were recorded"
+    diff = metrics["max_rel_diff_u_vs_pt_core"]
+    if not diff <= REFERENCE_RTOL:  # NaN fails too
+        return f"the recorded control differs from pt_core's by {diff} > {REFERENCE_RTOL} relative"
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point (``make demo EXAMPLE=...``)."""
+    """Entry point (``make demo EXAMPLE=...``); 1 when the run fails the check against pt_core."""
     ap = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
     ap.add_argument("--example", default="1", choices=sorted(EXAMPLES))
     ap.add_argument("--params-file", default=None, help="use this file instead of an example")
@@ -254,6 +276,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     for key, val in metrics.items():
         print(f"{key:<{width}}  {val}")
     print(f"\nbag: {bag}\nplots: {', '.join(sorted(p.name for p in out.glob('*.png')))}")
+    failure = reference_failure(metrics)
+    if failure is not None:
+        print(f"demo: failed: {failure}", file=sys.stderr)
+        return 1
     return 0
 
 

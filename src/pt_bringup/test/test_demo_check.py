@@ -1,0 +1,28 @@
+"""The demo's verdict: a lockstep run that is not pt_core's simulation exits non-zero."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[2]
+sys.path[:0] = [str(SRC / "pt_bringup")]
+
+from pt_bringup.demo import reference_failure  # noqa: E402
+
+OK = {"samples_recorded_vs_pt_core": "10001/10001", "max_rel_diff_u_vs_pt_core": 0.0}
+
+
+def test_an_exact_run_passes_and_an_unchecked_one_is_not_judged() -> None:
+    assert reference_failure(OK) is None
+    assert reference_failure({**OK, "max_rel_diff_u_vs_pt_core": 1e-12}) is None
+    assert reference_failure({"samples": 10001}) is None  # --realtime: no reference
+
+
+def test_a_lost_sample_or_a_different_control_fails() -> None:
+    lost = reference_failure({**OK, "samples_recorded_vs_pt_core": "10000/10001"})
+    assert lost == "10000 of the 10001 samples of pt_core's simulation were recorded"
+    off = reference_failure({**OK, "max_rel_diff_u_vs_pt_core": 2e-12})
+    assert off is not None and "2e-12 > 1e-12" in off
+    assert reference_failure({**OK, "max_rel_diff_u_vs_pt_core": math.nan}) is not None
