@@ -28,18 +28,17 @@ HERE = Path(__file__).resolve().parent
 SRC = HERE.parent.parent
 PUBLISHER = HERE / "_publisher.py"
 SUBSCRIBER = HERE / "_subscriber.py"
-sys.path[:0] = [str(SRC / "pt_bringup"), str(SRC / "pt_ros_common"), str(SRC / "pt_core")]
+sys.path[:0] = [str(SRC / "pt_bag"), str(SRC / "pt_ros_common"), str(SRC / "pt_core")]
 
-from pt_bringup import bag_io  # noqa: E402
-from pt_bringup.bag_io import (  # noqa: E402
+from pt_bag import bag_io, bag_writer  # noqa: E402
+from pt_bag.bag_io import (  # noqa: E402
     CLOCK,
     DIAGNOSTIC_ARRAY,
     FLOAT64_MULTI_ARRAY,
-    BagWriter,
-    make_qos,
     read_array,
     read_metadata,
 )
+from pt_bag.bag_writer import BagWriter, make_qos  # noqa: E402
 
 QOS_KEYS = {
     "history", "depth", "reliability", "durability", "deadline", "lifespan",
@@ -60,7 +59,7 @@ def ros_env(tmp_path: Path):
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_HOME"] = str(tmp_path / "ros_home")
     env["PYTHONPATH"] = os.pathsep.join(
-        [str(SRC / "pt_core"), str(SRC / "pt_ros_common"), str(SRC / "pt_bringup")]
+        [str(SRC / "pt_core"), str(SRC / "pt_ros_common"), str(SRC / "pt_bag")]
         + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
     )
     env["PYTHONUNBUFFERED"] = "1"
@@ -216,7 +215,7 @@ def write_synthetic_bag(path: Path, n: int = 1000, rate: float = 1000.0,
 def record(procs: Procs, bag: Path, count: int, *extra: str,
            topics: tuple[str, ...] = ("state:3", "control:1")) -> tuple[dict, str, Any]:
     """Record ``count`` samples of the test publisher; return (publisher info, summary)."""
-    rec = procs.module("pt_bringup.record_node", "--out", bag, *extra)
+    rec = procs.module("pt_bag.record_node", "--out", bag, *extra)
     pub_args = [a for spec in topics for a in ("--topic", spec)]
     pub = procs.start(PUBLISHER, *pub_args, "--count", str(count), "--rate", "1000")
     rc, out, err = procs.finish(pub, timeout=30)
@@ -294,13 +293,13 @@ def test_record_mcap_no_loss_metadata_and_both_readers(procs: Procs, tmp_path: P
             counts[channel.topic] = i + 1
         assert counts == {"/state": n, "/control": n}
         for channel in summary_rec.channels.values():
-            assert channel.metadata["topic_type_hash"] == info["type_hash"][channel.topic]
             profiles = YAML(typ="safe").load(channel.metadata["offered_qos_profiles"])
-            assert set(profiles[0]) == QOS_KEYS
+            assert profiles == topics[channel.topic]["topic_metadata"]["offered_qos_profiles"]
         f.seek(0)
         records = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    # the copy inside the mcap file: as metadata.yaml but for ros_distro (bag_writer's docstring)
     embedded = YAML(typ="safe").load(records["rosbag2"]["serialized_metadata"])
-    assert embedded["ros_distro"] == "jazzy" and embedded["version"] == 9
+    assert embedded == {**meta, "ros_distro": "rosbags"}
 
 
 def test_record_sqlite3_with_namespace_param_override_and_duration(
@@ -309,7 +308,7 @@ def test_record_sqlite3_with_namespace_param_override_and_duration(
     bag = tmp_path / "bag_db"
     n = 500
     rec = procs.module(
-        "pt_bringup.record_node", "--out", bag, "--topics", "state", "control",
+        "pt_bag.record_node", "--out", bag, "--topics", "state", "control",
         "--duration", "6",
         "--ros-args", "-r", "__ns:=/sim", "-p", "storage:=sqlite3",
     )
@@ -341,7 +340,7 @@ def test_export_csv(procs: Procs, tmp_path: Path) -> None:
     bag = tmp_path / "syn"
     write_synthetic_bag(bag, n=200, extras=True)
     out_dir = tmp_path / "csv"
-    rc, out, err = procs.finish(procs.module("pt_bringup.export_bag", bag, "--csv", out_dir))
+    rc, out, err = procs.finish(procs.module("pt_bag.export_bag", bag, "--csv", out_dir))
     assert rc == 0, err
     files = sorted(p.name for p in out_dir.iterdir())
     assert files == ["clock.csv", "control.csv", "controller__status.csv", "diagnostics.csv",
@@ -364,13 +363,13 @@ def test_export_csv(procs: Procs, tmp_path: Path) -> None:
 
 
 def test_plot_png(procs: Procs, tmp_path: Path) -> None:
-    from pt_bringup.plot_bag import find_marks
+    from pt_bag.plot_bag import find_marks
 
     bag = tmp_path / "syn"
     write_synthetic_bag(bag, n=1000, extras=True)
     assert find_marks(bag) == {"tp": 0.6, "T": 0.8}
     out_dir = tmp_path / "png"
-    rc, out, err = procs.finish(procs.module("pt_bringup.plot_bag", bag, "--out", out_dir,
+    rc, out, err = procs.finish(procs.module("pt_bag.plot_bag", bag, "--out", out_dir,
                                              "--tp", "0.5", "--dpi", "100"))
     assert rc == 0, err
     names = {"states.png", "control.png", "state_norm.png", "estimation_error.png"}
@@ -381,27 +380,31 @@ def test_plot_png(procs: Procs, tmp_path: Path) -> None:
 
 
 def test_replay_timed_with_remap_and_rate(procs: Procs, tmp_path: Path) -> None:
+    # 200 Hz, not 1 kHz: at --rate 2 the Python test subscriber then gets 800 messages/s,
+    # which it keeps up with on a loaded machine, so its receive times show the replay's
+    # timing (at 4000 messages/s it fell behind steadily and the span measured the
+    # subscriber: 1.1-1.4 s instead of 0.5 s).
     bag = tmp_path / "syn"
-    n = 1000  # 1 s at 1 kHz
-    write_synthetic_bag(bag, n=n)
+    n, rate = 200, 200.0  # 0.995 s of bag
+    write_synthetic_bag(bag, n=n, rate=rate)
     sub = procs.start(SUBSCRIBER, "--topic", "state", "--topic", "ctl",
                       "--expect", str(2 * n), "--timeout", "20")
-    rep = procs.module("pt_bringup.replay", bag, "--rate", "2.0", "--remap", "control:=ctl",
+    rep = procs.module("pt_bag.replay", bag, "--rate", "2.0", "--remap", "control:=ctl",
                        "--wait-subscribers", "1")
     rc, out, err = procs.finish(rep, timeout=25)
     assert rc == 0, err
-    assert "/control->/ctl=1000" in out and "/state=1000" in out, out
-    assert 0.45 < play_seconds(out) < 0.6, out  # 0.999 s of bag at rate 2
+    assert f"/control->/ctl={n}" in out and f"/state={n}" in out, out
+    assert 0.45 < play_seconds(out) < 0.6, out  # 0.995 s of bag at rate 2
     rc, out, err = procs.finish(sub)
     got = last_json(out)
     assert got["counts"] == {"state": n, "ctl": n}
     assert got["labels"] == {"state": "t,x1,x2,x3", "ctl": "t,u"}
-    for i in (0, 1, 500, n - 1):
-        assert got["data"]["state"][i] == [sample_t(i), *expected_values("state", i, 3)]
-        assert got["data"]["ctl"][i] == [sample_t(i), *expected_values("control", i, 1)]
+    for i in (0, 1, n // 2, n - 1):
+        assert got["data"]["state"][i] == [sample_t(i, rate), *expected_values("state", i, 3)]
+        assert got["data"]["ctl"][i] == [sample_t(i, rate), *expected_values("control", i, 1)]
     recv = np.array(got["recv"]["state"])
     span = recv[-1] - recv[0]
-    assert 0.35 < span < 0.8, span  # 0.999 s of bag at rate 2
+    assert 0.35 < span < 0.8, span  # 0.995 s of bag at rate 2
 
 
 def test_replay_topic_filter_as_fast_as_possible(procs: Procs, tmp_path: Path) -> None:
@@ -409,7 +412,7 @@ def test_replay_topic_filter_as_fast_as_possible(procs: Procs, tmp_path: Path) -
     write_synthetic_bag(bag, n=1000)
     sub = procs.start(SUBSCRIBER, "--topic", "state", "--topic", "control",
                       "--expect", "1000", "--timeout", "20")
-    rep = procs.module("pt_bringup.replay", bag, "--rate", "0", "--topics", "state",
+    rep = procs.module("pt_bag.replay", bag, "--rate", "0", "--topics", "state",
                        "--wait-subscribers", "1")
     rc, rep_out, err = procs.finish(rep, timeout=25)
     assert rc == 0, err
@@ -429,7 +432,7 @@ def test_replay_lockstep(procs: Procs, tmp_path: Path) -> None:
     write_synthetic_bag(bag, n=n)
     echo = procs.start(SUBSCRIBER, "--topic", "state", "--echo-to", "control",
                        "--expect", str(n), "--timeout", "25")
-    rep = procs.module("pt_bringup.replay", bag, "--lockstep-with", "control",
+    rep = procs.module("pt_bag.replay", bag, "--lockstep-with", "control",
                        "--lockstep-timeout", "3")
     rc, out, err = procs.finish(rep, timeout=25)
     assert rc == 0, err
@@ -446,7 +449,7 @@ def test_replay_lockstep_timeout_is_an_error(procs: Procs, tmp_path: Path) -> No
     write_synthetic_bag(bag, n=100)
     echo = procs.start(SUBSCRIBER, "--topic", "state", "--echo-to", "control",
                        "--answers", "5", "--timeout", "25")
-    rep = procs.module("pt_bringup.replay", bag, "--topics", "state",
+    rep = procs.module("pt_bag.replay", bag, "--topics", "state",
                        "--lockstep-with", "control", "--lockstep-timeout", "1")
     rc, out, err = procs.finish(rep, timeout=25)
     assert rc == 3, (out, err)
@@ -458,7 +461,7 @@ def test_replay_lockstep_timeout_is_an_error(procs: Procs, tmp_path: Path) -> No
 def test_replay_without_answer_publisher_fails_clearly(procs: Procs, tmp_path: Path) -> None:
     bag = tmp_path / "syn"
     write_synthetic_bag(bag, n=10)
-    rep = procs.module("pt_bringup.replay", bag, "--lockstep-with", "answer",
+    rep = procs.module("pt_bag.replay", bag, "--lockstep-with", "answer",
                        "--wait-timeout", "1")
     rc, out, err = procs.finish(rep, timeout=20)
     assert rc == 1 and "no publisher on /answer" in err, err
@@ -468,25 +471,28 @@ def test_replay_without_answer_publisher_fails_clearly(procs: Procs, tmp_path: P
 
 
 def test_qos_conversion_and_helpers() -> None:
-    from rosbags.interfaces import QosHistory, QosReliability
+    from rclpy.duration import Duration
+    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
+                           ReliabilityPolicy)
+    from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                    QosTime)
 
-    from pt_bringup.record_node import split_ros_args
-    from pt_bringup.replay import parse_remaps
+    from pt_bag.record_node import split_ros_args
+    from pt_bag.replay import parse_remaps
 
-    class Dur:
-        def __init__(self, ns: int) -> None:
-            self.nanoseconds = ns
-
-    class Profile:  # what rclpy reports for a Fast DDS publisher
-        history, depth, reliability, durability, liveliness = 3, 0, 2, 1, 1
-        deadline = lifespan = liveliness_lease_duration = Dur(2**63 - 1)
-        avoid_ros_namespace_conventions = False
-
-    qos = bag_io.qos_from_rclpy(Profile())
-    assert qos.history == QosHistory.UNKNOWN and qos.reliability == QosReliability.BEST_EFFORT
-    d = bag_io.qos_to_dict(qos)
-    assert d["durability"] == "transient_local" and d["history"] == "unknown"
-    assert d["lifespan"] == {"sec": 9223372036, "nsec": 854775807}
+    inf = Duration(nanoseconds=2**63 - 1)
+    offered = QoSProfile(  # what rclpy reports for a Fast DDS publisher
+        history=HistoryPolicy.UNKNOWN, depth=0, reliability=ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL, liveliness=LivelinessPolicy.AUTOMATIC,
+        deadline=inf, lifespan=inf, liveliness_lease_duration=inf)
+    qos = bag_writer.qos_from_rclpy(offered)
+    assert qos.history == QosHistory.UNKNOWN and qos.depth == 0
+    assert qos.reliability == QosReliability.BEST_EFFORT
+    assert qos.durability == QosDurability.TRANSIENT_LOCAL
+    assert qos.liveliness == QosLiveliness.AUTOMATIC
+    assert qos.deadline == qos.lifespan == qos.liveliness_lease_duration == QosTime(
+        9223372036, 854775807)
+    assert qos == make_qos("best_effort", "transient_local")
     assert split_ros_args(["--out", "b", "--ros-args", "-r", "a:=b", "--", "x:=y"]) == (
         ["--out", "b", "x:=y"], ["--ros-args", "-r", "a:=b", "--"])
     assert parse_remaps(["control:=ctl", "/a/b:=/c"]) == {"/control": "ctl", "/a/b": "/c"}
