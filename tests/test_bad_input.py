@@ -87,8 +87,10 @@ def _injector(ros, topic: str, n_subscribers: int):
 def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
     """Malformed ``state`` (to the controller) and ``control`` (to the plant) in a running
     Example 1 loop: dropped and counted by cause; the run equals simulate_sampled exactly."""
+    # the test's injectors are a second publisher of state and control, declared as such
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "e1.yaml",
-                            plant={"duration": 3.0}, controller={"tp": 2.5})
+                            plant={"duration": 3.0}, controller={"tp": 2.5},
+                            **{"/**": {"expected_publishers": 2}})
     state, control = ros.collect("state"), ros.collect("control")
     status, diag = ros.collect("/plant/status"), ros.collect("/diagnostics", DiagnosticArray)
     ros.start("pt_controller", "controller_node", params)
@@ -135,7 +137,7 @@ def test_example2_bad_output_estimate_and_control_dropped_loop_unchanged(ros):
     malformed ``state_estimate`` the controller, malformed ``control`` the plant."""
     params = derived_params(CONFIG / "example2_output_feedback.yaml", ros.tmp / "e2.yaml",
                             plant={"duration": 3.5}, observer={"T": 2.0},
-                            controller={"tp": 3.0})
+                            controller={"tp": 3.0}, **{"/**": {"expected_publishers": 2}})
     est_labels = ["t", "xhat1", "xhat2"]
     state, control = ros.collect("state"), ros.collect("control")
     estimate = ros.collect("state_estimate")

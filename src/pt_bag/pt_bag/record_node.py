@@ -14,146 +14,85 @@ The same settings exist as ROS parameters (``topics``, ``out``,
 ``storage``, ``duration``); a ``--ros-args -p name:=value`` override wins
 over the command-line option.
 
+Lifecycle (a managed node, like the loop's nodes)
+------------------------------------------------
+* ``configure`` opens the bag: a directory that exists already, or a storage
+  that cannot be created, fails the transition with the reason (without a
+  lifecycle manager the process exits 1 with it).
+* ``activate`` subscribes to every requested topic that has a publisher and
+  waits (up to ``match_timeout`` s) until each of those subscriptions is
+  matched with every publisher the graph shows, so that what is published
+  after the recorder is active is recorded: the launch file activates the plant
+  only then.  Topics that appear later are picked up every ``discovery_period``.
+* ``deactivate`` writes what is queued and stops recording; ``cleanup`` /
+  ``shutdown`` also close the bag and print one summary line (messages per
+  topic) to stdout.
+* Without a lifecycle manager (``managed: false``, the default) the node
+  configures and activates itself; SIGINT / SIGTERM (or ``--duration``
+  running out) end it through ``shutdown``.
+
 Behaviour
 ---------
 * Topic names are resolved against the node's namespace (``state`` in
   namespace ``/sim`` is ``/sim/state``); the bag stores resolved names.
-* A requested topic is subscribed as soon as it has a publisher (checked at
-  start-up and every ``discovery_period`` s, default 0.2 s). Its type comes
-  from the graph; any type whose Python package is installed works, and the
-  bag needs the type in rosbags' Jazzy type store (Float64MultiArray,
-  Clock, DiagnosticArray and all common interfaces are there).
+* Each topic's type comes from the graph; any type whose Python package is
+  installed works, and the bag needs the type in rosbags' Jazzy type store
+  (Float64MultiArray, Clock, DiagnosticArray and all common interfaces are there).
 * Subscriptions are raw (``raw=True``): the CDR bytes go to the bag without
   deserialising or re-serialising, so a malformed message cannot crash the
-  recorder. Requested QoS: keep-last depth 10000, reliable when every
-  publisher offers reliable, otherwise best effort (``/clock`` publishers
-  usually offer best effort, so it is recorded best effort), transient
-  local only when every publisher offers it.
+  recorder. Requested QoS (:func:`pt_bag.ros_args.adapt_request_qos`): keep-last
+  depth 10000, reliable when every publisher offers reliable, otherwise best
+  effort, transient local only when every publisher offers it.
 * The receive timestamp of each message is ``node.get_clock().now()`` in ns
   at the start of the callback: wall-clock (system) time by default, sim
   time when the node runs with ``use_sim_time:=true``. The sample time of
   the pt_control convention stays in ``data[0]`` of each message.
-* SIGINT / SIGTERM (or ``--duration`` running out) stop the recording:
-  pending callbacks are drained, the bag is closed properly and one summary
-  line (messages per topic) is printed to stdout.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import signal
-import sys
-import time
-from datetime import datetime
-from functools import partial
-from pathlib import Path
-from typing import Any, Iterable, Sequence
+from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing is no traceback
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, Executor
-from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from datetime import datetime  # noqa: E402
+from functools import partial  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, Sequence  # noqa: E402
 
-from pt_bag.bag_io import jazzy_typestore
-from pt_bag.bag_writer import STORAGE_PLUGINS, BagWriter, qos_from_rclpy
+import rclpy  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn  # noqa: E402
+from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
-__all__ = [
-    "DEFAULT_TOPICS",
-    "RecordNode",
-    "import_message_type",
-    "split_ros_args",
-    "adapt_request_qos",
-    "parse_args",
-    "main",
-]
+from pt_ros_common.lifecycle import refuse_bad_transitions  # noqa: E402
 
+from pt_bag.bag_io import jazzy_typestore  # noqa: E402
+from pt_bag.bag_writer import STORAGE_PLUGINS, BagWriter, qos_from_rclpy  # noqa: E402
+from pt_bag.ros_args import (QUEUE_DEPTH, adapt_request_qos, import_message_type,  # noqa: E402
+                             keep_last_qos, split_ros_args)
+
+__all__ = ["DEFAULT_TOPICS", "QUEUE_DEPTH", "RecordNode", "import_message_type",
+           "split_ros_args", "adapt_request_qos", "keep_last_qos", "parse_args", "main"]
+
+#: What the recorder records by default: every topic of the pt_control loop.
 DEFAULT_TOPICS: tuple[str, ...] = (
     "state",
     "output",
     "state_estimate",
     "control",
-    "/plant/status",
-    "/observer/status",
-    "/controller/status",
+    "plant/status",
+    "observer/status",
+    "controller/status",
     "/clock",
 )
 
-#: History depth of the recorder's subscriptions.
-QUEUE_DEPTH = 10000  # as deep as the writers (pt_ros_common.qos.DATA_QOS): ~10 s at 1 kHz
+SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
-def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
-    """Split ``argv`` (without the program name) into own and ROS arguments.
-
-    ROS arguments are the tokens inside ``--ros-args ... [--]`` blocks; they
-    are returned including their ``--ros-args`` markers, ready for
-    ``rclpy.init``. Unlike :func:`rclpy.utilities.remove_ros_args`, tokens such
-    as ``old:=new`` outside a block stay with the tool's own arguments.
-    """
-    own: list[str] = []
-    ros: list[str] = []
-    inside = False
-    for token in argv:
-        if token == "--ros-args":
-            inside = True
-            ros.append(token)
-        elif inside and token == "--":
-            inside = False
-            ros.append(token)
-        elif inside:
-            ros.append(token)
-        else:
-            own.append(token)
-    return own, ros
-
-
-def import_message_type(msgtype: str) -> type:
-    """Import a ROS message class from its name (``"std_msgs/msg/Float64MultiArray"``).
-
-    Raises
-    ------
-    ValueError
-        The name is not of the form ``pkg/msg/Name``.
-    ImportError, AttributeError
-        The package or class is not installed.
-    """
-    parts = msgtype.split("/")
-    if len(parts) != 3 or parts[1] != "msg":
-        raise ValueError(f"not a message type name: {msgtype!r}")
-    module = importlib.import_module(f"{parts[0]}.msg")
-    return getattr(module, parts[2])
-
-
-def keep_last_qos(reliable: bool, transient: bool, depth: int) -> QoSProfile:
-    """A keep-last profile: reliable or best effort, transient local or volatile."""
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE,
-    )
-
-
-def adapt_request_qos(endpoint_profiles: Iterable[Any], depth: int = QUEUE_DEPTH) -> QoSProfile:
-    """Return a subscription QoS compatible with all given publisher profiles.
-
-    Same rule as rosbag2's ``adapt_request_to_offers``: reliable only if all
-    publishers offer reliable, transient local only if all offer it.
-    """
-    profiles = list(endpoint_profiles)
-    reliable = bool(profiles) and all(
-        p.reliability == ReliabilityPolicy.RELIABLE for p in profiles
-    )
-    transient = bool(profiles) and all(
-        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles
-    )
-    return keep_last_qos(reliable, transient, depth)
-
-
-class RecordNode(Node):
+class RecordNode(LifecycleNode):
     """Subscribe to the requested topics (raw) and write every message to a bag.
 
     Parameters
@@ -162,46 +101,105 @@ class RecordNode(Node):
         Topic names (relative names are resolved in the node's namespace).
     out, storage, duration
         Defaults of the parameters of the same names (bag directory, storage
-        plugin, seconds to record); :meth:`start` begins the recording.
+        plugin, seconds to record after activation; 0 = until stopped).
     discovery_period
         Seconds between graph checks for topics that have no publisher yet.
     **node_kwargs
-        Passed to :class:`rclpy.node.Node`.
+        Passed to :class:`rclpy.lifecycle.LifecycleNode`.
     """
 
-    def __init__(
-        self,
-        topics: Sequence[str] = DEFAULT_TOPICS,
-        out: str = "",
-        storage: str = "mcap",
-        duration: float = 0.0,
-        discovery_period: float = 0.2,
-        **node_kwargs: Any,
-    ) -> None:
+    def __init__(self, topics: Sequence[str] = DEFAULT_TOPICS, out: str = "",
+                 storage: str = "mcap", duration: float = 0.0, discovery_period: float = 0.2,
+                 **node_kwargs: Any) -> None:
         super().__init__("record_node", **node_kwargs)
         # The arguments are the parameter defaults; --ros-args -p overrides win.
         self.topics = list(self.declare_parameter("topics", list(topics)).value)
         self.out = str(self.declare_parameter("out", out).value)
         self.storage = str(self.declare_parameter("storage", storage).value)
         self.duration = float(self.declare_parameter("duration", float(duration)).value)
+        self.managed = bool(self.declare_parameter("managed", False).value)
+        self.match_timeout = float(self.declare_parameter("match_timeout", 5.0).value)
         self._discovery_period = discovery_period
         self._writer: BagWriter | None = None
         self._pending: list[str] = []
-        for name in self.topics:
-            resolved = self.resolve_topic_name(name)
-            if resolved not in self._pending:
-                self._pending.append(resolved)
         self._subs: dict[str, Any] = {}
         self._write_errors = 0
         self._unrecordable: set[str] = set()
         self._clock = self.get_clock()
         self._timer: Any = None
+        self.active = False
+        self.active_since: float | None = None
+        self.configure_error = ""
+        self.state_label = "unconfigured"
+        refuse_bad_transitions(self)
 
-    def start(self, writer: BagWriter) -> None:
-        """Start recording into the open ``writer``."""
+    # -------------------------------------------------------------- lifecycle
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        out = self.out or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        try:
+            if Path(out).exists():
+                raise RuntimeError(f"{out} exists already, not overwriting")
+            writer = BagWriter(out, storage=self.storage,
+                               custom_data={"recorder": "pt_bag.record_node"})
+            writer.open()
+        except Exception as exc:  # noqa: BLE001 - the transition fails with the reason
+            self.configure_error = f"cannot record into {out}: {exc}"
+            self.get_logger().error(f"configure failed: {self.configure_error}")
+            return FAILURE
         self._writer = writer
+        self._pending = []
+        for name in self.topics:
+            resolved = self.resolve_topic_name(name)
+            if resolved not in self._pending:
+                self._pending.append(resolved)
+        self.state_label = "inactive"
+        self.get_logger().info(f"bag {writer.path} open ({self.storage})")
+        return SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._discover()
         self._timer = self.create_timer(self._discovery_period, self._discover)
+        self._wait_matched()
+        self.active = True
+        self.active_since = time.monotonic()
+        self.state_label = "active"
+        return SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = False
+        self.stop_subscriptions()
+        self.state_label = "inactive"
+        return SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._close()
+        self.state_label = "unconfigured"
+        return SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = False
+        self.stop_subscriptions()
+        self._close()
+        self.state_label = "finalized"
+        return SUCCESS
+
+    def _close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            print(self.summary(), flush=True)
+            self._writer = None
+
+    def _wait_matched(self) -> None:
+        """Until every subscription sees every publisher the graph shows (bounded)."""
+        end = time.monotonic() + self.match_timeout
+        while time.monotonic() < end:
+            if all(sub.get_publisher_count() >= self.count_publishers(name)
+                   for name, sub in self._subs.items()):
+                return
+            time.sleep(0.01)
+        late = [n for n, s in self._subs.items() if s.get_publisher_count() < self.count_publishers(n)]
+        self.get_logger().warning(f"not matched with every publisher after {self.match_timeout}"
+                                  f" s: {late}; recording anyway")
 
     # ------------------------------------------------------------------ graph
     def _discover(self) -> None:
@@ -236,18 +234,15 @@ class RecordNode(Node):
         if live_hash != store_hash:
             self.get_logger().warning(
                 f"{name}: live type hash {live_hash} differs from the Jazzy "
-                f"definition {store_hash}; the bag stores the latter"
-            )
+                f"definition {store_hash}; the bag stores the latter")
         assert self._writer is not None
         self._writer.add_topic(name, msgtype, [qos_from_rclpy(p.qos_profile) for p in publishers])
         qos = adapt_request_qos(p.qos_profile for p in publishers)
         self._subs[name] = self.create_subscription(
-            msg_class, name, partial(self._on_message, name), qos, raw=True
-        )
+            msg_class, name, partial(self._on_message, name), qos, raw=True)
         self._pending.remove(name)
         self.get_logger().info(
-            f"recording {name} [{msgtype}] ({qos.reliability.name.lower()}, depth {qos.depth})"
-        )
+            f"recording {name} [{msgtype}] ({qos.reliability.name.lower()}, depth {qos.depth})")
 
     # --------------------------------------------------------------- messages
     def _on_message(self, topic: str, data: bytes) -> None:
@@ -269,21 +264,25 @@ class RecordNode(Node):
         """Return the one-line summary of what was recorded."""
         counts = self._writer.counts if self._writer else {}
         path = self._writer.path if self._writer else self.out
-        parts = [f"{name}={counts.get(name, 0)}" for name in self._subs]
+        parts = [f"{name}={n}" for name, n in counts.items()]
         line = f"pt-record: {path}: " + (" ".join(parts) or "no topics")
         line += f" (total {sum(counts.values())}, write errors {self._write_errors})"
-        if self._pending:
-            line += " never published: " + ",".join(self._pending)
+        never = [name for name in self._pending if name not in counts]
+        if never:
+            line += " never published: " + ",".join(never)
         if self._unrecordable:
             line += " not recordable: " + ",".join(sorted(self._unrecordable))
         return line
 
     def stop_subscriptions(self) -> None:
-        """Destroy the subscriptions and the discovery timer."""
+        """Write what is queued, then destroy the subscriptions and the discovery timer."""
         if self._timer is not None:
-            self._timer.cancel()
-        for sub in self._subs.values():
+            self.destroy_timer(self._timer)
+            self._timer = None
+        for name, sub in self._subs.items():
             self.destroy_subscription(sub)
+            self._pending.append(name)
+        self._subs.clear()
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
@@ -291,47 +290,19 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="pt-record",
         description="Record topics into a rosbag2 (version 9, Jazzy) bag.",
-        epilog="ROS arguments go after --ros-args (e.g. --ros-args -r __ns:=/sim).",
-    )
-    parser.add_argument(
-        "--topics", nargs="+", default=list(DEFAULT_TOPICS), metavar="TOPIC",
-        help="topics to record (default: %(default)s)",
-    )
-    parser.add_argument(
-        "--out", default="",
-        help="bag directory to create (default: rosbag2_YYYY_MM_DD-HH_MM_SS)",
-    )
-    parser.add_argument(
-        "--storage", choices=sorted(STORAGE_PLUGINS), default="mcap",
-        help="storage plugin (default: %(default)s)",
-    )
-    parser.add_argument(
-        "--duration", type=float, default=0.0,
-        help="seconds to record; 0 = until SIGINT/SIGTERM (default: %(default)s)",
-    )
+        epilog="ROS arguments go after --ros-args (e.g. --ros-args -r __ns:=/sim).")
+    parser.add_argument("--topics", nargs="+", default=list(DEFAULT_TOPICS), metavar="TOPIC",
+                        help="topics to record (default: %(default)s)")
+    parser.add_argument("--out", default="",
+                        help="bag directory to create (default: rosbag2_YYYY_MM_DD-HH_MM_SS)")
+    parser.add_argument("--storage", choices=sorted(STORAGE_PLUGINS), default="mcap",
+                        help="storage plugin (default: %(default)s)")
+    parser.add_argument("--duration", type=float, default=0.0,
+                        help="seconds to record; 0 = until SIGINT/SIGTERM (default: %(default)s)")
     return parser.parse_args(list(argv))
 
 
-class _StopFlag:
-    """Set by SIGINT/SIGTERM; the spin loop polls it."""
-
-    def __init__(self) -> None:
-        self.signal: int | None = None
-
-    def __call__(self, signum: int, _frame: Any) -> None:
-        self.signal = signum
-
-
-def _spin(node: RecordNode, executor: Executor, stop: _StopFlag,
-          duration: float) -> None:
-    deadline = time.monotonic() + duration if duration > 0 else None
-    while stop.signal is None and rclpy.ok(context=node.context):
-        if deadline is not None and time.monotonic() >= deadline:
-            break
-        executor.spin_once(timeout_sec=0.05)
-
-
-def _drain(node: RecordNode, executor: Executor, max_s: float = 60.0) -> None:
+def _drain(node: RecordNode, executor, max_s: float = 60.0) -> None:
     """Write what is still queued when the recording stops, until 50 ms pass without data.
 
     A recorder behind a fast lockstep loop can be seconds behind it (its readers hold up to
@@ -349,33 +320,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the recorder; return the exit code (0 ok, 1 error)."""
     own, ros = split_ros_args(sys.argv[1:] if argv is None else argv)
     args = parse_args(own)
-    stop = _StopFlag()
+    signals.STOP.running()
+    if signals.STOP:
+        return 0
     rclpy.init(args=["pt-record", *ros], signal_handler_options=SignalHandlerOptions.NO)
-    old_handlers = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    writer: BagWriter | None = None
     node: RecordNode | None = None
     try:
         node = RecordNode(args.topics, args.out, args.storage, args.duration)
-        out = node.out or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
-        if Path(out).exists():
-            print(f"pt-record: error: {out} exists already, not overwriting", file=sys.stderr)
-            return 1
-        writer = BagWriter(
-            out, storage=node.storage, custom_data={"recorder": "pt_bag.record_node"}
-        )
-        writer.open()
-        node.start(writer)
         # The C++ events executor: with SingleThreadedExecutor's per-callback cost the
         # recorder fell behind a 500 Hz lockstep loop (6 topics) on a loaded machine and lost
         # samples from its readers' queues.
         executor = EventsExecutor(context=node.context)
         executor.add_node(node)
-        try:
-            _spin(node, executor, stop, node.duration)
+        if node.managed:
+            signals.end_with_parent()   # an interrupted launch may leave no one to stop it
+        elif node.trigger_configure() != SUCCESS:
+            print(f"pt-record: error: {node.configure_error}", file=sys.stderr)
+            return 1
+        else:
+            node.trigger_activate()
+        while not signals.STOP and rclpy.ok(context=node.context):
+            if (node.duration > 0 and node.active_since is not None
+                    and time.monotonic() - node.active_since >= node.duration):
+                break
+            executor.spin_once(timeout_sec=0.05)
+        if node.active:
             _drain(node, executor)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        node.stop_subscriptions()
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
@@ -383,16 +353,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"pt-record: error: {exc}", file=sys.stderr)
         return 1
     finally:
-        if writer is not None:
-            writer.close()
         if node is not None:
-            if writer is not None:
-                print(node.summary(), flush=True)
+            if node.state_label != "finalized" and rclpy.ok():
+                node.trigger_shutdown()
             node.destroy_node()
-        for sig, handler in old_handlers.items():
-            signal.signal(sig, handler)
-        if rclpy.ok():
-            rclpy.shutdown()
+        rclpy.try_shutdown()
+        signals.ignore_from_now_on()
 
 
 if __name__ == "__main__":

@@ -60,8 +60,8 @@ from pt_bag.bag_io import (
     jazzy_typestore,
     resolve_topic,
 )
-from pt_bag.record_node import (adapt_request_qos, import_message_type, keep_last_qos,
-                                split_ros_args)
+from pt_bag.ros_args import (adapt_request_qos, import_message_type, keep_last_qos,
+                             split_ros_args)
 
 __all__ = ["ReplayError", "LockstepTimeout", "parse_args", "parse_remaps", "main"]
 

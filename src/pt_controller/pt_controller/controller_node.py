@@ -2,7 +2,7 @@
 
 Subscribes ``state`` (or ``state_estimate`` when ``feedback: state_estimate``,
 Theorem 2), publishes ``control`` ("t,u": the sample time of the input it was
-computed from, and u), ``~/status`` ("t,phase,mu,u,u_raw,saturated") and
+computed from, and u), ``~/status`` ("t,phase,mu,u,u_raw,saturated,stale") and
 ``/diagnostics``; ``~/reset`` (std_srvs/Trigger) starts a new episode.
 
 Lockstep (``lockstep: true``): one control per input sample, published from
@@ -11,69 +11,96 @@ a ``rate_hz`` timer evaluates the law on the latest input.  The law is
 evaluated at the input's sample time, so tp counts from the episode start
 (t = 0 of the plant).  Parameter changes (``ros2 param set /controller
 ntv.k 8.0``) are validated by pt_core and take effect at the next sample.
+
+Lifecycle (:mod:`pt_ros_common.lifecycle`): ``configure`` builds the law
+(only the selected law's parameters exist: ``law: ntv`` has no ``smc.*``);
+``activate`` answers inputs; ``deactivate`` publishes u = 0 once, stamped
+with the last input's sample time, and stops answering.
 """
 
 from __future__ import annotations
 
-import math
-import time
-from typing import Optional
+from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing is no traceback
 
-from diagnostic_msgs.msg import DiagnosticStatus
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray
-from std_srvs.srv import Trigger
+import math  # noqa: E402
+import time  # noqa: E402
+from typing import Optional  # noqa: E402
 
-from pt_core.config import build_controller
-from pt_core.schedule import PHASE_NAMES
-from pt_ros_common.health import Health
-from pt_ros_common.messages import ArrayPublisher, field_labels
-from pt_ros_common.node_main import run_node
-from pt_ros_common.parameters import NODE_OPTIONS, NodeParameters
-from pt_ros_common.qos import STATUS_QOS, data_qos
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from pt_core.config import build_controller  # noqa: E402
+from pt_core.schedule import PHASE_NAMES  # noqa: E402
+from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
+from pt_ros_common.messages import field_labels  # noqa: E402
+from pt_ros_common.node_main import run_node  # noqa: E402
+from pt_ros_common.qos import STATUS_QOS, data_qos  # noqa: E402
 
 STATUS_LABELS = ["t", "phase", "mu", "u", "u_raw", "saturated", "stale"]
 
 
-class ControllerNode(Node):
+class ControllerNode(ManagedNode):
     """Evaluates the configured pt_core law on each input sample."""
 
     def __init__(self) -> None:
-        super().__init__("controller", **NODE_OPTIONS)
-        self.params = NodeParameters(self, "controller", build_controller, self._on_params)
-        self.params.configure()
-        v = self.params.values
-        self.law = self.params.built
-        self.lockstep = v["lockstep"]
-        self.topic = v["feedback"]
-        self.in_labels = field_labels("x" if self.topic == "state" else "xhat", v["order"])
-        self.health = Health(self, self._diag_values)
+        super().__init__("controller", "controller", build_controller)
+        self.law = None
+        self._timer = None
+        self._clear()
+
+    def _clear(self) -> None:
         self.last_t: Optional[float] = None
         self.last_input: Optional[tuple[float, list[float]]] = None
         self.last_out = None
         self.last_rx = 0.0
         self.stale = False
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def setup(self, built) -> None:
+        v = self.params.values
+        self.law = built
+        self.lockstep = v["lockstep"]
+        self.topic = v["feedback"]
+        self.in_labels = field_labels("x" if self.topic == "state" else "xhat", v["order"])
         qos = data_qos(self.params.deployment["qos.reliability"])
-        self.pub = ArrayPublisher(self, "control", ["t", "u"], qos)
-        self.status_pub = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)
-        self.create_subscription(Float64MultiArray, self.topic, self._on_input, qos)
-        self.create_service(Trigger, "~/reset", self._on_reset)
-        wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(1.0, self.health.publish, clock=wall)
-        if not self.lockstep:
-            self.create_timer(1.0 / v["rate_hz"], self._tick)
+        self.pub = self.managed_publisher("control", ["t", "u"], qos)
+        self.status_pub = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
+                                                 watch=False)
+        self.managed_input(self.topic, self._on_input, qos)
+        self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
+        self._clear()
         self.get_logger().info(
             f"law={v['law']} feedback={self.topic} n={v['order']} tp={v['tp']} "
             f"lockstep={self.lockstep}")
 
-    def _on_params(self, values: dict, built) -> None:
+    def start(self) -> None:
+        if not self.lockstep:
+            self._timer = self.create_timer(1.0 / self.params.values["rate_hz"], self._tick,
+                                            clock=WALL)
+
+    def stop(self) -> None:
+        """u = 0 once (stamped with the last input's time), then silence."""
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        t = self.last_input[0] if self.last_input is not None else 0.0
+        self.pub.publish(t, [0.0])
+        self.status_pub.publish(t, [-1.0, 0.0, 0.0, 0.0, 0.0, float(self.stale)])
+        self.health.event("deactivated", f"published u = 0 for t = {t}; not answering")
+
+    def teardown(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        super().teardown()
+
+    def on_params(self, values: dict, built) -> None:
         self.law = built  # used from the next sample on
 
+    # -- inputs ----------------------------------------------------------------------------
     def _on_reset(self, request, response):
-        self.last_t = None
-        self.last_input = None
-        self.last_out = None
+        self._clear()
         self.health.event("reset", "new episode (service)")
         response.success = True
         response.message = "controller reset: waiting for the first sample of a new episode"
@@ -137,7 +164,7 @@ class ControllerNode(Node):
         self.status_pub.publish(
             t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0])
 
-    def _diag_values(self):
+    def diagnostics(self):
         out = self.last_out
         return [("t", self.last_t), ("phase", PHASE_NAMES.get(out.phase) if out else None),
                 ("input_stale", self.stale),

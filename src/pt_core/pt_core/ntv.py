@@ -109,7 +109,7 @@ class NTVStateFeedback:
         self.k = K.check(k)
         if self.r == 1 and self.k <= self.n and not allow_low_gain:
             raise ValueError(
-                f"ntv.k: must be > order n = {self.n} when r = 1 (Theorem 1, 2)), got {self.k}"
+                f"ntv.k: must be > order n = {self.n} when r = 1 (Theorem 1, 2), got {self.k}"
                 " (set ntv.allow_low_gain to override)")
         self.h_a, self.h_b = check_h_params(h_a, h_b, "ntv")
         self.k_post = K_POST.check(k_post)

@@ -17,11 +17,12 @@ reproduces :func:`simulate_sampled` to round-off.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Any, Mapping, Optional
 
 import numpy as np
 
 from .config import ClosedLoopConfig, build_controller, build_observer, build_plant
+from .nodes import resolve_params
 
 __all__ = ["sample_time", "sample_index", "Trajectory", "simulate_sampled",
            "simulate_continuous", "simulate_batch"]
@@ -67,10 +68,24 @@ class Trajectory:
     mu: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None) -> Trajectory:
-    """Run the sampled-data loop of ``cfg`` for ``duration`` (default: plant ``duration``)."""
+def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None,
+                     changes: Mapping[int, Mapping[str, Mapping[str, Any]]] | None = None
+                     ) -> Trajectory:
+    """Run the sampled-data loop of ``cfg`` for ``duration`` (default: plant ``duration``).
+
+    Parameters
+    ----------
+    cfg : ClosedLoopConfig
+    duration : float, optional
+    changes : mapping, optional
+        ``{k: {"controller": {name: value}}}``: parameter changes that take effect at sample
+        k, as a ``ros2 param set`` does in the nodes (the controller is rebuilt before it
+        computes u_k; the estimate of an observer carries over).
+    """
     plant, x = build_plant(cfg.plant)
     ctrl = build_controller(cfg.controller)
+    changes = dict(changes or {})
+    params = {"controller": dict(cfg.controller), "observer": dict(cfg.observer)}
     obs = build_observer(cfg.observer) if cfg.uses_observer else None
     rate = cfg.plant["rate_hz"]
     dt = 1.0 / rate
@@ -86,6 +101,8 @@ def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None) -> Tr
     t_prev = y_prev = u_prev = 0.0
     for k in range(steps + 1):
         t = sample_time(k, rate)
+        if k in changes:
+            ctrl, obs = _apply_changes(changes[k], params, ctrl, obs)
         y = plant.output(x, k, t)
         fb = x
         if obs is not None:
@@ -98,6 +115,24 @@ def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None) -> Tr
             x = plant.step(x, out.u, t, dt)
         t_prev, y_prev, u_prev = t, y, out.u
     return Trajectory(T, X, U, Y, XH, PH, MU)
+
+
+def _apply_changes(change: Mapping[str, Mapping[str, Any]], params: dict, ctrl, obs):
+    """The controller and observer after a parameter change (the nodes' post-set step)."""
+    unknown = set(change) - {"controller", "observer"}
+    if unknown:
+        raise ValueError(f"changes: only controller and observer parameters, got {unknown}")
+    if "controller" in change:
+        params["controller"] = resolve_params("controller",
+                                              {**params["controller"], **change["controller"]})
+        ctrl = build_controller(params["controller"])
+    if "observer" in change and obs is not None:
+        params["observer"] = resolve_params("observer",
+                                            {**params["observer"], **change["observer"]})
+        xhat = obs.xhat
+        obs = build_observer(params["observer"])
+        obs.reset(xhat)
+    return ctrl, obs
 
 
 def simulate_continuous(cfg: ClosedLoopConfig, t_end: float, t_eval: np.ndarray | None = None,

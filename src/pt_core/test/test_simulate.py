@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pt_core.config import build_controller, build_plant
+from pt_core.config import ClosedLoopConfig, build_controller, build_plant
 from pt_core.metrics import compute_metrics
 from pt_core.schedule import PHASE_POST, PHASE_PRESCRIBED
 from pt_core.simulate import (Trajectory, last_sample_before, sample_index, sample_time,
@@ -166,3 +166,23 @@ def test_sample_index_of_the_duration_is_the_last_sample(make_cfg, rate):
     """The plant node ends its episode at sample_index(duration): simulate_sampled's last."""
     cfg = make_cfg(2, [1.0, 0.0], {"law": "ntv", "tp": 1.0}, rate_hz=rate, duration=0.37)
     assert simulate_sampled(cfg).t.size == sample_index(0.37, rate) + 1
+
+
+def test_a_parameter_change_at_sample_j_acts_from_u_j_on(example_path):
+    """``changes={j: ...}`` is what ``ros2 param set`` does to the nodes: samples before j are
+    the unchanged run's, and from j on the controller is the changed law."""
+    from pt_core.ntv import NTVStateFeedback
+    cfg = ClosedLoopConfig.from_file(example_path("example1_ntv"))
+    base = simulate_sampled(cfg, duration=3.0)
+    j = 1234
+    tr = simulate_sampled(cfg, duration=3.0, changes={j: {"controller": {"ntv.k": 8.0}}})
+    np.testing.assert_array_equal(tr.u[:j], base.u[:j])
+    np.testing.assert_array_equal(tr.x[:j + 1], base.x[:j + 1])   # x_j comes from u_(j-1)
+    law = NTVStateFeedback(3, [0.0] * 3, 8.0, 1.0, 1.0, r=1, tp=6.0, freeze_before=0.01)
+    for k in (j, j + 1, 2000):
+        assert tr.u[k] == law.compute(tr.t[k], tuple(tr.x[k])).u
+    assert tr.u[j] != base.u[j]
+    with pytest.raises(ValueError, match="only controller and observer"):
+        simulate_sampled(cfg, duration=0.01, changes={0: {"plant": {"x0": [0.0] * 3}}})
+    with pytest.raises(ValueError, match=r"ntv\.k: must be > order n = 3"):
+        simulate_sampled(cfg, duration=0.01, changes={0: {"controller": {"ntv.k": 2.0}}})

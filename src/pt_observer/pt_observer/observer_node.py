@@ -16,52 +16,63 @@ a ``rate_hz`` timer integrates with the latest control received.
 
 from __future__ import annotations
 
-import math
-import time
-from typing import Optional
+from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing is no traceback
 
-from diagnostic_msgs.msg import DiagnosticStatus
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray
-from std_srvs.srv import Trigger
+import math  # noqa: E402
+import time  # noqa: E402
+from typing import Optional  # noqa: E402
 
-from pt_core.config import build_observer
-from pt_ros_common.health import Health
-from pt_ros_common.messages import ArrayPublisher, field_labels
-from pt_ros_common.node_main import run_node
-from pt_ros_common.parameters import NODE_OPTIONS, NodeParameters
-from pt_ros_common.qos import STATUS_QOS, data_qos
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from pt_core.config import build_observer  # noqa: E402
+from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
+from pt_ros_common.messages import field_labels  # noqa: E402
+from pt_ros_common.node_main import run_node  # noqa: E402
+from pt_ros_common.qos import STATUS_QOS, data_qos  # noqa: E402
 
 STATUS_LABELS = ["t", "phase", "g1"]
 MAX_BUFFERED_CONTROLS = 1000
 
 
-class ObserverNode(Node):
+class ObserverNode(ManagedNode):
     """Integrates the observer between output samples and publishes the estimate."""
 
     def __init__(self) -> None:
-        super().__init__("observer", **NODE_OPTIONS)
-        self.params = NodeParameters(self, "observer", build_observer, self._on_params)
-        self.params.configure()
+        super().__init__("observer", "observer", build_observer)
+        self._timer = None
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def setup(self, built) -> None:
         v = self.params.values
-        self.obs = self.params.built
+        self.obs = built
         self.lockstep = v["lockstep"]
         self.labels = field_labels("xhat", v["order"])
-        self.health = Health(self, self._diag_values)
         qos = data_qos(self.params.deployment["qos.reliability"])
-        self.pub = ArrayPublisher(self, "state_estimate", self.labels, qos)
-        self.status_pub = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)
-        self.create_subscription(Float64MultiArray, "output", self._on_output, qos)
-        self.create_subscription(Float64MultiArray, "control", self._on_control, qos)
-        self.create_service(Trigger, "~/reset", self._on_reset)
-        wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(1.0, self.health.publish, clock=wall)
-        if not self.lockstep:
-            self.create_timer(1.0 / v["rate_hz"], self._tick)
+        self.pub = self.managed_publisher("state_estimate", self.labels, qos)
+        self.status_pub = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
+                                                 watch=False)
+        self.managed_input("output", self._on_output, qos)
+        self.managed_input("control", self._on_control, qos)
+        self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
         self._new_episode()
         self.get_logger().info(f"n={v['order']} T={v['T']} m0={v['m0']} r={v['r']} "
                                f"lockstep={self.lockstep}")
+
+    def start(self) -> None:
+        if not self.lockstep:
+            self._timer = self.create_timer(1.0 / self.params.values["rate_hz"], self._tick,
+                                            clock=WALL)
+
+    def stop(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+
+    def teardown(self) -> None:
+        self.stop()
+        super().teardown()
 
     def _new_episode(self) -> None:
         self.obs.reset()
@@ -75,7 +86,7 @@ class ObserverNode(Node):
         self.stale = False
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
 
-    def _on_params(self, values: dict, built) -> None:
+    def on_params(self, values: dict, built) -> None:
         # gains change at the next sample; the estimate itself carries over
         xhat = self.obs.xhat.copy()
         self.obs = built
@@ -182,7 +193,7 @@ class ObserverNode(Node):
             phase = 0.0 if self.obs.phase(t) == "prescribed_time" else 1.0
             self.status_pub.publish(t, [phase, float(self.obs.gains(t)[0])])
 
-    def _diag_values(self):
+    def diagnostics(self):
         t = self.t_prev
         return [("t", t), ("phase", self.obs.phase(t) if t is not None else None),
                 ("xhat", self.xhat)]

@@ -1,7 +1,7 @@
 """``plant_node``: a canonical-form plant (eq. 1) simulated between samples.
 
 Publishes ``state`` ("t,x1..xn"), ``output`` ("t,y"), ``/clock`` (the sample
-time, for ``use_sim_time``), ``~/status`` ("t,k,done,u") and
+time, for ``use_sim_time``), ``~/status`` ("t,k,done,u,stale") and
 ``/diagnostics``; subscribes ``control`` ("t,u"); ``~/reset``
 (std_srvs/Trigger) restarts the episode at t = 0 from ``x0``.
 
@@ -9,81 +9,112 @@ Sample k is taken at t_k = k / rate_hz; between samples the plant is
 integrated with the held control by :meth:`pt_core.plant.CanonicalPlant.step`,
 the very call of pt_core's sampled-data simulation.
 
-``/diagnostics`` also reports the loop latency (``latency.*``: from
-publishing sample k to the arrival of the first control stamped t_k) and,
-in real time, the timer's period jitter and missed periods (``timer.*``).
+Lifecycle (:mod:`pt_ros_common.lifecycle`): ``configure`` builds the plant and
+its topics; the first ``activate`` after it begins an episode at t = 0 (a later
+one resumes it); ``deactivate`` stops advancing.  An episode's first sample goes
+out once a controller publishes ``control`` and every subscriber of the plant's
+topics that the graph shows is matched, so a recorder started first records
+the episode from t = 0 (``autostart: false``: only after a ``~/reset`` call).
 
 Lockstep (``lockstep: true``): sample k is published, and the plant advances
 only when the control stamped t_k arrives; if none comes within
 ``lockstep_timeout`` (wall clock) the sample is published again.  The loop is
-then deterministic under any CPU load.  Real time: a wall-clock ``rate_hz``
-timer advances the plant with the latest control received.
+then deterministic under any CPU load and runs as fast as the nodes answer
+(not at ``rate_hz``).  Real time: a wall-clock ``rate_hz`` timer advances the
+plant with the latest control received.  When the episode ends (``duration``)
+the plant publishes its last sample once, says so on ``~/status`` (done = 1)
+and ``/diagnostics``, and stays silent until a reset.
+
+``/diagnostics`` also reports the loop latency (``latency.*``: from publishing
+sample k to the arrival of the first control stamped t_k) and, in real time,
+the timer's period jitter and missed periods (``timer.*``).
 """
 
 from __future__ import annotations
 
-import math
-import time
-from typing import Optional
+from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing is no traceback
 
-import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from rclpy.time import Time
-from rosgraph_msgs.msg import Clock as ClockMsg
-from std_msgs.msg import Float64MultiArray
-from std_srvs.srv import Trigger
+import math  # noqa: E402
+import time  # noqa: E402
+from typing import Optional  # noqa: E402
 
-from pt_core.config import build_plant
-from pt_core.simulate import sample_index, sample_time
-from pt_ros_common.health import DurationHistogram, Health, TimerStats
-from pt_ros_common.messages import ArrayPublisher, field_labels
-from pt_ros_common.node_main import run_node
-from pt_ros_common.parameters import NODE_OPTIONS, NodeParameters
-from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos
+import numpy as np  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+from rclpy.time import Time  # noqa: E402
+from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from pt_core.config import build_plant  # noqa: E402
+from pt_core.simulate import sample_index, sample_time  # noqa: E402
+from pt_ros_common.health import DurationHistogram, TimerStats  # noqa: E402
+from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
+from pt_ros_common.messages import field_labels  # noqa: E402
+from pt_ros_common.node_main import run_node  # noqa: E402
+from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos  # noqa: E402
 
 STATUS_LABELS = ["t", "k", "done", "u", "stale"]
 SENT_RING = 256   # publish times of the last samples, for the loop latency
+#: How long an episode waits for the graph's subscribers to be matched before it starts anyway
+#: (a subscriber with an incompatible QoS or type is never matched).
+MATCH_WAIT_S = 5.0
 
 
-class PlantNode(Node):
+class PlantNode(ManagedNode):
     """Simulates the plant and publishes its samples."""
 
     def __init__(self) -> None:
-        super().__init__("plant", **NODE_OPTIONS)
-        self.params = NodeParameters(self, "plant", build_plant, self._on_params)
-        self.params.configure()
+        super().__init__("plant", "plant", build_plant)
+        self.timing: Optional[TimerStats] = None
+        self.latency = DurationHistogram()
+        self._timer = None
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def setup(self, built) -> None:
         v = self.params.values
-        self.plant, self.x0 = self.params.built
+        self.plant, self.x0 = built
         self.rate = v["rate_hz"]
         self.dt = 1.0 / self.rate
         self.lockstep = v["lockstep"]
         self.n = v["order"]
-        self.state_labels = field_labels("x", self.n)
-        self.health = Health(self, self._diag_values)
         qos = data_qos(self.params.deployment["qos.reliability"])
-        self.pub_state = ArrayPublisher(self, "state", self.state_labels, qos)
-        self.pub_output = ArrayPublisher(self, "output", ["t", "y"], qos)
-        self.pub_status = ArrayPublisher(self, "~/status", STATUS_LABELS, STATUS_QOS)
-        self.pub_clock = (self.create_publisher(ClockMsg, "/clock", DATA_QOS)
-                          if v["publish_clock"] else None)
-        self.create_subscription(Float64MultiArray, "control", self._on_control, qos)
-        self.create_service(Trigger, "~/reset", self._on_reset)
-        wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(1.0, self.health.publish, clock=wall)
+        self.pub_state = self.managed_publisher("state", field_labels("x", self.n), qos)
+        self.pub_output = self.managed_publisher("output", ["t", "y"], qos)
+        self.pub_status = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
+                                                 watch=False)
+        self.pub_clock = (self.managed("lifecycle_publisher", self.create_lifecycle_publisher(
+            ClockMsg, "/clock", DATA_QOS)) if v["publish_clock"] else None)
+        self.managed_input("control", self._on_control, qos)
+        self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
         self.armed = v["autostart"]
         self.timing = TimerStats(self.dt)
-        self.latency = DurationHistogram()
         self._start_episode()
-        if self.lockstep:
-            self.create_timer(min(0.02, v["lockstep_timeout"]), self._watchdog, clock=wall)
-        else:
-            self.create_timer(self.dt, self._tick, clock=wall)
         self.get_logger().info(f"n={self.n} rate={self.rate} Hz lockstep={self.lockstep} "
                                f"x0={self.x0.tolist()} duration={v['duration']}")
 
-    # -- episode ---------------------------------------------------------------------
+    def start(self) -> None:
+        if self.lockstep:
+            period = min(0.02, self.params.values["lockstep_timeout"])
+            self._timer = self.create_timer(period, self._watchdog, clock=WALL)
+        else:
+            self._timer = self.create_timer(self.dt, self._tick, clock=WALL)
+        if self.started and not self.done:
+            self.last_publish = -1e9   # resume: re-send the sample we stopped at
+
+    def stop(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+
+    def teardown(self) -> None:
+        self.stop()
+        super().teardown()
+
+    def on_params(self, values: dict, built) -> None:
+        # x0, disturbance and noise apply from the next episode; substeps at once
+        self.plant, self.x0 = built
+
+    # -- episode ---------------------------------------------------------------------------
     def _start_episode(self) -> None:
         self.k = 0
         self.x = np.array(self.x0, dtype=float)
@@ -97,25 +128,28 @@ class PlantNode(Node):
         self._answered = -1                             # last k whose first control came
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
         self.started = False
+        self._match_wait_since: Optional[float] = None
         self.done = False
+        self.final_sent = False
         self.last_publish = -1e9
         self.output_first = False
         duration = self.params.values["duration"]
         self.last_k: Optional[int] = sample_index(duration, self.rate) if duration > 0 else None
 
-    def _on_params(self, values: dict, built) -> None:
-        # x0, disturbance and noise apply from the next episode; substeps at once
-        self.plant, self.x0 = built
-
     def _on_reset(self, request, response):
         self.armed = True
         self._start_episode()
         self.health.event("reset", "episode restarted at t = 0 (service)")
-        if self.lockstep:
+        if self.lockstep and self.active:
             self._watchdog()
         response.success = True
         response.message = f"plant reset to x0 = {self.x0.tolist()}"
         return response
+
+    def _finish(self, why: str) -> None:
+        self.done = True
+        self.health.set_state(DiagnosticStatus.OK, f"episode finished at t = {self.t} ({why}); "
+                                                   "holding until ~/reset")
 
     # -- samples ---------------------------------------------------------------------
     @property
@@ -145,45 +179,78 @@ class PlantNode(Node):
         x = self.plant.step(self.x, u, self.t, self.dt)
         if not all(map(math.isfinite, x.tolist())):
             # keep the last finite sample (never publish NaN/Inf) and stop the episode
+            self.health.event("state_not_finite", f"integration from t = {self.t} with u = {u}")
+            self._finish(f"state not finite after it with u = {u}")
             self.health.set_state(DiagnosticStatus.ERROR, f"state not finite after t = "
                                   f"{self.t} (u = {u}): episode stopped")
-            self.health.event("state_not_finite", f"integration from t = {self.t} with u = {u}")
-            self.done = True
             return
         self.x = x
         self.k += 1
         if self.last_k is not None and self.k >= self.last_k:
-            self.done = True
+            self._finish("duration reached")
+
+    def _all_matched(self) -> bool:
+        """Every subscriber of the plant's topics that the graph shows is matched."""
+        pubs = [(self.pub_state.publisher, "state"), (self.pub_output.publisher, "output"),
+                (self.pub_status.publisher, "~/status")]
+        if self.pub_clock is not None:
+            pubs.append((self.pub_clock, "/clock"))
+        return all(p.get_subscription_count() >= self.count_subscribers(
+            self.resolve_topic_name(name)) for p, name in pubs)
 
     def _ready(self) -> bool:
-        n_state = self.count_subscribers("state")
+        """Whether the episode may start: armed, a controller and a consumer on the graph,
+        and every subscriber matched (or :data:`MATCH_WAIT_S` waited for that)."""
+        if not self.armed:
+            return False
+        n_state = self.count_subscribers(self.resolve_topic_name("state"))
         self.output_first = n_state == 0   # output feedback only: an observer waits for y
-        return self.count_publishers("control") > 0 and n_state + self.count_subscribers(
-            "output") > 0
+        consumers = n_state + self.count_subscribers(self.resolve_topic_name("output"))
+        if not (self.count_publishers(self.resolve_topic_name("control")) > 0 and consumers):
+            self._match_wait_since = None
+            return False
+        if self._all_matched():
+            return True
+        now = time.monotonic()
+        if self._match_wait_since is None:
+            self._match_wait_since = now
+        if now - self._match_wait_since < MATCH_WAIT_S:
+            return False
+        self.health.event("unmatched_subscribers", f"a subscriber of the plant's topics was "
+                          f"not matched within {MATCH_WAIT_S} s (QoS or type?); starting")
+        return True
 
     def _watchdog(self) -> None:
         """Lockstep: start when a consumer is there, re-publish a sample nobody answered."""
         if not self.started:
-            if not (self.armed and self._ready()):
+            if not self._ready():
                 return
             self.started = True
             self._publish_sample()
             return
+        if self.done:
+            return   # the last sample went out once; nothing is re-sent after the end
         timeout = self.params.values["lockstep_timeout"]
         if time.monotonic() - self.last_publish >= timeout:
-            if not self.done:
-                self.health.event("republish", f"no control for t = {self.t}; sample re-sent")
+            self.health.event("republish", f"no control for t = {self.t}; sample re-sent")
             self._publish_sample()
 
     def _tick(self) -> None:
         """Real time: publish sample k, then integrate to k + 1 with the latest control."""
-        if not self.armed:
+        if self.done:
+            if not self.final_sent:   # the last sample, once, with done = 1
+                self.final_sent = True
+                self.timing.tick(time.monotonic())
+                self._publish_sample()
             return
+        if not self.started:
+            if not self._ready():
+                return
+            self.started = True
+            self.last_control_rx = time.monotonic()   # control timeouts count from the start
         self.timing.tick(time.monotonic())
-        self.started = True
         self._publish_sample()
-        if not self.done:
-            self._advance(self._held_control())
+        self._advance(self._held_control())
 
     def _held_control(self) -> float:
         """Real time: the latest control, or stale_control once it is too old."""
@@ -228,7 +295,7 @@ class PlantNode(Node):
             self._answered = k
             self.latency.add(time.monotonic() - sent)
 
-    def _diag_values(self):
+    def diagnostics(self):
         return [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
                 ("norm_x", float(np.linalg.norm(self.x)))] + self.timing.values() + \
             self._latency_values()

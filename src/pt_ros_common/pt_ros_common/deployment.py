@@ -14,8 +14,8 @@ from __future__ import annotations
 from pt_core.paramfile import ParameterLayer
 from pt_core.params import ParamSpec
 
-__all__ = ["QOS_RELIABILITY", "EXECUTOR", "SCHED_PRIORITY", "SPECS", "ROS_OWN", "is_ros_own",
-           "LAYER"]
+__all__ = ["QOS_RELIABILITY", "EXECUTOR", "SCHED_PRIORITY", "MANAGED", "EXPECTED_PUBLISHERS",
+           "SPECS", "ROS_OWN", "is_ros_own", "LAYER"]
 
 QOS_RELIABILITY = ParamSpec("qos.reliability", "string", "reliable",
                             "Reliability of the data topics: reliable | best_effort (all nodes "
@@ -32,8 +32,21 @@ SCHED_PRIORITY = ParamSpec("sched_priority", "int", 0,
                            "real-time mode: in lockstep the loop is CPU-bound and FIFO nodes "
                            "would starve other processes.", read_only=True, lo=0, hi=99)
 
+MANAGED = ParamSpec("managed", "bool", False,
+                    "Lifecycle: false = the node configures and activates itself at start-up "
+                    "(ros2 run); true = it waits, unconfigured, for a lifecycle manager "
+                    "(ros2 lifecycle set, the launch file).", read_only=True)
+
+EXPECTED_PUBLISHERS = ParamSpec(
+    "expected_publishers", "int", 1,
+    "Publishers each data topic of the node should have (an input: the node feeding it; an "
+    "output: this node). With more, an input is intruded: its messages are dropped "
+    "(foreign_publisher) and /diagnostics says ERROR (docs/RELIABILITY.md).",
+    read_only=True, lo=1, hi=100)
+
 #: The deployment parameters every pt_control node declares.
-SPECS: tuple[ParamSpec, ...] = (QOS_RELIABILITY, EXECUTOR, SCHED_PRIORITY)
+SPECS: tuple[ParamSpec, ...] = (QOS_RELIABILITY, EXECUTOR, SCHED_PRIORITY, MANAGED,
+                                EXPECTED_PUBLISHERS)
 
 #: Parameters rclpy declares by itself; allowed in files, never a pt_control value.
 ROS_OWN = frozenset({"use_sim_time", "start_type_description_service"})

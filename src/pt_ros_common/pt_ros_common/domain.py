@@ -185,3 +185,34 @@ def reserve_domain(requested: Optional[int] = None, candidates: Iterable[int] = 
         return DomainReservation(domain, True, _fd=fd)
     raise DomainUnavailable(f"no free ROS domain among {len(order)} candidates "
                             f"({busy} had foreign nodes, the rest are locked in {lock_dir()})")
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    """``python -m pt_ros_common.domain CMD [ARGS...]``: run CMD on a reserved domain.
+
+    Reserves a domain (the user's ``ROS_DOMAIN_ID`` if set, with its warnings on stderr),
+    runs CMD with ``ROS_DOMAIN_ID`` and localhost discovery set, holds the lock until CMD
+    exits, and exits with CMD's code.
+    """
+    import subprocess
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    if not args or args[0] in ("-h", "--help"):
+        print(main.__doc__)
+        return 0 if args else 2
+    given = os.environ.get("ROS_DOMAIN_ID")
+    res = reserve_domain(int(given) if given else None)
+    for w in res.warnings:
+        print(f"pt_ros_common.domain: warning: {w}", file=sys.stderr)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(res.domain))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    with res:
+        try:
+            return subprocess.call(args, env=env)
+        except KeyboardInterrupt:
+            return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

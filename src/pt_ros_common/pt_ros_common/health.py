@@ -47,6 +47,7 @@ class Health:
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", STATUS_QOS)
         self.level = DiagnosticStatus.OK
         self.message = "running"
+        self.alarms: dict[str, str] = {}
 
     def accept(self, msg: Float64MultiArray, labels: Sequence[str], topic: str,
                last_t: Optional[float] = None) -> Optional[tuple[float, list[float]]]:
@@ -93,6 +94,14 @@ class Health:
         self.level = level
         self.message = message
 
+    def alarm(self, key: str, text: str) -> None:
+        """Raise an ERROR that no :meth:`set_state` hides, until :meth:`clear` (an intruder)."""
+        self.alarms[key] = text
+
+    def clear(self, key: str) -> None:
+        """Drop the alarm ``key`` (if raised)."""
+        self.alarms.pop(key, None)
+
     def publish(self) -> None:
         """Publish one DiagnosticStatus of this node on /diagnostics."""
         st = DiagnosticStatus()
@@ -100,7 +109,10 @@ class Health:
         st.hardware_id = "pt_control"
         level = self.level
         message = self.message
-        if self.dropped and level == DiagnosticStatus.OK:
+        if self.alarms:
+            level = DiagnosticStatus.ERROR
+            message = "; ".join(self.alarms.values()) + f" (state: {message})"
+        elif self.dropped and level == DiagnosticStatus.OK:
             level = DiagnosticStatus.WARN
             message += f"; dropped {sum(self.dropped.values())} malformed input(s)"
         st.level = level

@@ -63,11 +63,15 @@ class ArrayPublisher:
     labels : sequence of str
         ``["t", ...]``: the first field is the sample time.
     qos : rclpy.qos.QoSProfile
+    lifecycle : bool
+        Use a lifecycle publisher of ``node`` (a ``LifecycleNode``): it publishes only while
+        the node is active.
     """
 
-    def __init__(self, node, topic: str, labels: Sequence[str], qos) -> None:
+    def __init__(self, node, topic: str, labels: Sequence[str], qos, lifecycle: bool = False) -> None:
         self.labels = list(labels)
-        self.publisher = node.create_publisher(Float64MultiArray, topic, qos)
+        create = node.create_lifecycle_publisher if lifecycle else node.create_publisher
+        self.publisher = create(Float64MultiArray, topic, qos)
         self._layout = make_array(0.0, [0.0] * (len(self.labels) - 1), self.labels).layout
 
     def has_subscribers(self) -> bool:

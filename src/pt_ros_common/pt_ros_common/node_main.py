@@ -1,24 +1,39 @@
-"""The common ``main()`` of the pt_control nodes."""
+"""The common ``main()`` of the pt_control nodes.
+
+``run_node(PlantNode)`` initialises rclpy (with :mod:`pt_ros_common.signals` handling
+SIGINT/SIGTERM instead of rclpy's handler), builds the node, and, unless its ``managed``
+parameter is true, configures and activates it; then it spins until a stop signal or an
+external shutdown, and leaves through the lifecycle ``shutdown`` transition (an active
+controller publishes u = 0 on its way out).
+
+Exit status: 0 after a stop signal or shutdown; 2 when a node that manages itself cannot
+configure (its parameters break a rule: the reason is on stderr).
+"""
 
 from __future__ import annotations
 
 import sys
+import time
 from typing import Callable, Sequence
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.experimental import EventsExecutor
+from . import signals  # first: SIGINT during the imports below is seen, not a traceback
 
-from .parameters import BadParameterFile
-from .realtime import set_fifo_priority
+import rclpy  # noqa: E402
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
+from rclpy.lifecycle import TransitionCallbackReturn  # noqa: E402
+from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
-__all__ = ["run_node"]
+from .realtime import set_fifo_priority  # noqa: E402
+
+__all__ = ["run_node", "spin_until_stopped"]
+
+LOG_EVERY_S = 5.0
 
 
-def _apply_sched_priority(node: "rclpy.node.Node") -> None:
+def _apply_sched_priority(node) -> None:
     """SCHED_FIFO for every thread (DDS, executor) when ``sched_priority`` > 0."""
-    priority = node.get_parameter("sched_priority").value \
-        if node.has_parameter("sched_priority") else 0
+    priority = node.params.deployment["sched_priority"]
     if priority <= 0:
         return
     changed, error = set_fifo_priority(priority)
@@ -29,31 +44,61 @@ def _apply_sched_priority(node: "rclpy.node.Node") -> None:
         node.get_logger().info(f"SCHED_FIFO priority {priority} on {changed} thread(s)")
 
 
+def make_executor(kind: str, context=None):
+    """The executor the ``executor`` parameter names."""
+    return EventsExecutor(context=context) if kind == "events" \
+        else SingleThreadedExecutor(context=context)
+
+
+def spin_until_stopped(executor, node, context=None) -> None:
+    """Spin until a stop signal or shutdown; an exception from a callback is logged, never
+    fatal (a node must not die from what another node sends)."""
+    last_log = -1e9
+    errors = 0
+    while not signals.STOP and rclpy.ok(context=context):
+        try:
+            # a spin_once loop: EventsExecutor.spin() delivered no callbacks here
+            executor.spin_once(timeout_sec=0.1)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception as exc:  # noqa: BLE001 - keep the node alive, say why
+            errors += 1
+            now = time.monotonic()
+            if now - last_log >= LOG_EVERY_S:
+                last_log = now
+                node.get_logger().error(f"callback raised {exc!r} ({errors} so far); "
+                                        "the node keeps running")
+
+
 def run_node(factory: Callable[[], "rclpy.node.Node"], argv: Sequence[str] | None = None) -> int:
-    """Init rclpy, build the node, spin until shutdown; exit code 2 on bad parameters."""
-    rclpy.init(args=list(sys.argv if argv is None else argv))
+    """Init rclpy, build the node, bring it up (unless managed), spin, shut it down."""
+    signals.install()
+    signals.STOP.running()
+    if signals.STOP:
+        return 0
+    rclpy.init(args=list(sys.argv if argv is None else argv),
+               signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = factory()
-        kind = node.get_parameter("executor").value if node.has_parameter("executor") \
-            else "single_threaded"
-        executor = EventsExecutor() if kind == "events" else SingleThreadedExecutor()
+        executor = make_executor(node.params.deployment["executor"])
         executor.add_node(node)
         _apply_sched_priority(node)
-        if kind == "events":
-            # a spin_once loop: EventsExecutor.spin() delivered no callbacks here
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
+        if node.params.deployment["managed"]:
+            signals.end_with_parent()   # an interrupted launch may leave no one to stop it
+        elif node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+            print(f"error: {node.get_name()}: {node.configure_error}", file=sys.stderr)
+            return 2
         else:
-            executor.spin()
-    except BadParameterFile as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+            node.trigger_activate()
+        spin_until_stopped(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
+            if node.state_label != "finalized" and rclpy.ok():
+                node.trigger_shutdown()
             node.destroy_node()
-        if rclpy.ok():
-            rclpy.try_shutdown()
+        rclpy.try_shutdown()
+        signals.ignore_from_now_on()
     return 0
