@@ -222,7 +222,9 @@ def derived_params(base: Path, out: Path, **sections: dict) -> Path:
     import yaml
     doc = yaml.safe_load(Path(base).read_text())
     for node, values in sections.items():
-        doc.setdefault(node, {"ros__parameters": {}})["ros__parameters"].update(values)
+        # the shipped files name their sections /**/plant etc. (any namespace)
+        key = next((k for k in doc if k == node or k.split("/")[-1] == node), node)
+        doc.setdefault(key, {"ros__parameters": {}})["ros__parameters"].update(values)
     out.write_text(yaml.safe_dump(doc, sort_keys=False))
     return out
 

@@ -53,14 +53,21 @@ def test_pt_core_is_ros_free():
 
 
 @pytest.mark.parametrize("launch", sorted((ROOT / "src/pt_bringup/launch").glob("*.launch.py")))
-def test_launch_files_name_real_packages_and_configs(launch):
+def test_launch_files_name_real_packages_and_examples(launch):
+    """Every launch file goes through the one helper; the executables it starts exist (the
+    launch files themselves run in tests/test_ros2_cli.py)."""
+    from pt_bringup.examples import EXAMPLES
     text = launch.read_text()
     compile(text, str(launch), "exec")
+    assert "pt_control_launch(" in text
+    for example in re.findall(r'example="([^"]+)"', text):
+        assert example in EXAMPLES
     helper = (ROOT / "src/pt_bringup/pt_bringup/launch_helpers.py").read_text()
-    compile(helper, "launch_helpers.py", "exec")
-    config = re.search(r'example_launch\("([^"]+)"', text).group(1)
-    assert (ROOT / "src/pt_bringup/config" / config).exists()
-    for pkg, exe in re.findall(r'package="(\w+)", executable="(\w+)"', helper):
+    started = re.findall(r'node\("(\w+)", "(\w+)", "(\w+)"', helper)
+    started += re.findall(r'Node\(package="(\w+)", executable="(\w+)",\s+name="(\w+)"', helper)
+    assert {exe for _, exe, _ in started} == {"record_node", "controller_node", "observer_node",
+                                              "plant_node", "lifecycle_manager"}
+    for pkg, exe, _ in started:
         assert exe in _entry_points(pkg), f"{pkg} has no executable {exe}"
 
 

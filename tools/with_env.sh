@@ -11,6 +11,9 @@ venv=$1; shift
 [ -f /opt/ros/jazzy/setup.bash ] && source /opt/ros/jazzy/setup.bash
 # shellcheck disable=SC1090,SC1091
 source "$venv/bin/activate"
+# the upstream ros2 CLI kit (../shared/ros2cli/install.sh), when installed into this venv
+# shellcheck disable=SC1090,SC1091
+[ -f "$venv/ros2cli_env.sh" ] && [ ! -f /opt/ros/jazzy/setup.bash ] && . "$venv/ros2cli_env.sh"
 if [ -f "$root/ros2_ws/install/setup.sh" ]; then
   # shellcheck disable=SC1091
   COLCON_CURRENT_PREFIX="$root/ros2_ws/install" . "$root/ros2_ws/install/setup.sh"

@@ -23,5 +23,6 @@ setup(
     description="Parameter files, launch files and the demo runner of pt_control.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": ["demo = pt_bringup.demo:main"]},
+    entry_points={"console_scripts": ["demo = pt_bringup.demo:main",
+                                     "lifecycle_manager = pt_bringup.lifecycle_manager:main"]},
 )

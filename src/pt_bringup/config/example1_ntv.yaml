@@ -6,12 +6,12 @@
     system.a: [0.0, 0.0, 0.0]
     system.c: [1.0, 0.0, 0.0]
     rate_hz: 1000.0
-plant:
+/**/plant:
   ros__parameters:
     x0: [-1.0, 0.0, 1.0]
     substeps: 4
     duration: 10.0
-controller:
+/**/controller:
   ros__parameters:
     law: ntv
     feedback: state

@@ -7,12 +7,12 @@
     system.a: [0.0, 0.0]
     system.c: [1.0, 0.0]
     rate_hz: 1000.0
-plant:
+/**/plant:
   ros__parameters:
     x0: [4.0, -3.0]
     substeps: 4
     duration: 10.0
-observer:
+/**/observer:
   ros__parameters:
     T: 4.0
     m0: 3
@@ -23,7 +23,7 @@ observer:
     # 0.05 s: near T the gains (~ 1/(T-t)^2) amplify the output's interpolation error
     # between samples; measured ||x(tp-)||: 0.01 s -> 6.0e-6, 0.02 s -> 3.2e-7, 0.05 s -> 2.6e-7
     guard.freeze_before: 0.05
-controller:
+/**/controller:
   ros__parameters:
     law: ntv
     feedback: state_estimate

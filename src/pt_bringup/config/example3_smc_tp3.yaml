@@ -6,13 +6,13 @@
     system.a: [0.0, 0.0]
     system.c: [1.0, 0.0]
     rate_hz: 1000.0
-plant:
+/**/plant:
   ros__parameters:
     x0: [-2.0, 0.0]
     substeps: 4
     duration: 8.0
     disturbance.type: example3
-controller:
+/**/controller:
   ros__parameters:
     law: smc
     feedback: state

@@ -1,7 +1,10 @@
-"""Example 1 of Ye & Song: `ros2 launch pt_bringup example1.launch.py [config:=...] [record:=true]`."""
+"""Example 1 of Ye & Song: `ros2 launch pt_bringup example1.launch.py [record:=true] ...`.
 
-from pt_bringup.launch_helpers import example_launch
+An alias of `pt_control.launch.py example:=1`, with all of its arguments.
+"""
+
+from pt_bringup.launch_helpers import pt_control_launch
 
 
 def generate_launch_description():
-    return example_launch("example1_ntv.yaml", with_observer=False)
+    return pt_control_launch(example="1")

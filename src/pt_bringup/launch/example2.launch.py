@@ -1,7 +1,10 @@
-"""Example 2 of Ye & Song: `ros2 launch pt_bringup example2.launch.py [config:=...] [record:=true]`."""
+"""Example 2 of Ye & Song: `ros2 launch pt_bringup example2.launch.py [record:=true] ...`.
 
-from pt_bringup.launch_helpers import example_launch
+An alias of `pt_control.launch.py example:=2`, with all of its arguments.
+"""
+
+from pt_bringup.launch_helpers import pt_control_launch
 
 
 def generate_launch_description():
-    return example_launch("example2_output_feedback.yaml", with_observer=True)
+    return pt_control_launch(example="2")

@@ -1,7 +1,10 @@
-"""Example 3 of Ye & Song: `ros2 launch pt_bringup example3.launch.py [config:=...] [record:=true]`."""
+"""Example 3 of Ye & Song: `ros2 launch pt_bringup example3.launch.py [record:=true] ...`.
 
-from pt_bringup.launch_helpers import example_launch
+An alias of `pt_control.launch.py example:=3`, with all of its arguments.
+"""
+
+from pt_bringup.launch_helpers import pt_control_launch
 
 
 def generate_launch_description():
-    return example_launch("example3_smc_tp2.yaml", with_observer=False)
+    return pt_control_launch(example="3")

@@ -29,30 +29,7 @@ from typing import Sequence
 
 import numpy as np
 
-EXAMPLES = {
-    "1": "example1_ntv",
-    "1-guas": "example1_guas",
-    "1-song": "example1_song2017",
-    "2": "example2_output_feedback",
-    "2-noise": "example2_output_feedback_noise",
-    "3": "example3_smc_tp2",
-    "3-tp3": "example3_smc_tp3",
-    "3-tp4": "example3_smc_tp4",
-}
-
-RECORDED = ["state", "output", "state_estimate", "control", "/plant/status",
-            "/observer/status", "/controller/status", "/clock"]
-
-
-def _share_config(name: str) -> Path:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory("pt_bringup")) / "config" / f"{name}.yaml"
-        if path.exists():
-            return path
-    except Exception:  # noqa: BLE001 - fall back to the source tree
-        pass
-    return Path(__file__).resolve().parents[1] / "config" / f"{name}.yaml"
+from pt_bringup.examples import EXAMPLES, resolve_config
 
 
 def _exe(pkg: str, exe: str) -> str:
@@ -134,8 +111,7 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
     node.create_subscription(Float64MultiArray, "/plant/status", status.append, 100)
     try:
         print(f"demo: ROS_DOMAIN_ID={domain}, localhost discovery, logs in {out}")
-        procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag),
-                                    "--topics", *RECORDED])
+        procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag)])
         ros = ["--ros-args", "--params-file", str(params), *mode]
         procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
         if uses_observer:
@@ -238,12 +214,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--realtime", action="store_true", help="real-time mode instead of lockstep")
     ap.add_argument("--timeout", type=float, default=600.0, help="episode timeout (s)")
     args = ap.parse_args(argv)
-    params = Path(args.params_file) if args.params_file else _share_config(EXAMPLES[args.example])
     from pt_core.config import ClosedLoopConfig
     try:
+        params = resolve_config("" if args.params_file else args.example, args.params_file or "")
         cfg = ClosedLoopConfig.from_file(str(params))
     except ValueError as exc:
-        print(f"demo: bad parameter file {params}: {exc}", file=sys.stderr)
+        print(f"demo: bad parameter file: {exc}", file=sys.stderr)
         return 2
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     out = Path(args.out or Path("runs") / f"{stamp}-{params.stem}").resolve()

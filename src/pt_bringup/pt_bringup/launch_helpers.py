@@ -1,45 +1,123 @@
-"""What every pt_bringup launch file does: start the example's nodes with its parameter file.
+"""What ``pt_control.launch.py`` does: an example's nodes, brought up in order by lifecycle.
 
-Used by ``launch/*.launch.py`` on a ROS 2 Jazzy install (``ros2 launch
-pt_bringup example1.launch.py``); imports ``launch`` lazily so the rest of
-the package works without it.
+::
+
+    ros2 launch pt_bringup pt_control.launch.py example:=2 record:=true namespace:=sim
+
+Launch arguments: ``example`` (``1``, ``1-guas``, ``1-song``, ``2``, ``2-noise``, ``3``,
+``3-tp3``, ``3-tp4``; see :data:`pt_bringup.examples.EXAMPLES`) or ``config`` (a file name
+in pt_bringup/config or a path; wins over ``example``), ``record`` (``record_node`` writes
+every topic of the loop into ``bag``, default a new ``rosbag2_YYYY_MM_DD-HH_MM_SS``
+directory), ``namespace``, ``use_sim_time``, ``log_level``, ``realtime`` (``lockstep:
+false``: every node on its own ``rate_hz`` timer).
+
+The parameter file is checked with pt_core before any node starts: a missing file, an
+unknown example or a value that breaks a rule ends the launch at once with exit code 1,
+naming the file and the rule.  All nodes start *managed* (unconfigured);
+:mod:`pt_bringup.lifecycle_manager` configures recorder, controller, observer and plant,
+then activates the recorder (which returns only when its subscriptions are matched), the
+observer, the controller and last the plant, each only when the previous one has reached
+its state; the plant's episode starts at t = 0 once every subscriber is matched, so a
+recorded bag holds every sample.  A node that refuses a transition, or dies, ends the launch
+with exit code 1.
+``launch`` is imported here only, so the rest of the package works without it.
 """
 
 from __future__ import annotations
 
+import datetime as _dt
 
-def example_launch(default_config: str, with_observer: bool):
-    """A LaunchDescription for one example.
+__all__ = ["pt_control_launch", "ARGUMENTS"]
 
-    Launch arguments: ``config`` (a file name in pt_bringup/config, default
-    ``default_config``), ``record`` (true: also run ``record_node`` into
-    ``bag``), ``bag`` (bag directory).
-    """
-    from launch import LaunchDescription
-    from launch.actions import DeclareLaunchArgument
-    from launch.conditions import IfCondition
-    from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+#: Launch arguments: name -> (default, description).
+ARGUMENTS = {
+    "example": ("1", "example name: 1 | 1-guas | 1-song | 2 | 2-noise | 3 | 3-tp3 | 3-tp4"),
+    "config": ("", "parameter file (a name in pt_bringup/config or a path); wins over example"),
+    "record": ("false", "true: record the loop's topics with record_node (bag:=DIR)"),
+    "bag": ("", "bag directory (default: rosbag2_YYYY_MM_DD-HH_MM_SS, like ros2 bag record)"),
+    "namespace": ("", "namespace of every node (topics under it; /clock, /diagnostics stay)"),
+    "use_sim_time": ("false", "nodes read the plant's /clock as their ROS time"),
+    "log_level": ("info", "log level of every node: debug | info | warn | error | fatal"),
+    "realtime": ("false", "true: lockstep false, every node on its own rate_hz timer"),
+}
+
+_TRUE = ("true", "1", "yes", "on")
+
+
+def _flag(context, name: str) -> bool:
+    from launch.substitutions import LaunchConfiguration
+    value = LaunchConfiguration(name).perform(context).strip().lower()
+    if value not in _TRUE + ("false", "0", "no", "off"):
+        raise RuntimeError(f"launch argument {name}:={value}: must be true or false")
+    return value in _TRUE
+
+
+def _nodes(context):
+    """The node actions and their lifecycle manager (an ``OpaqueFunction``)."""
+    from launch.actions import RegisterEventHandler
+    from launch.event_handlers import OnProcessExit
+    from launch.substitutions import LaunchConfiguration
     from launch_ros.actions import Node
-    from launch_ros.substitutions import FindPackageShare
 
-    params = PathJoinSubstitution([FindPackageShare("pt_bringup"), "config",
-                                   LaunchConfiguration("config")])
-    nodes = [
-        DeclareLaunchArgument("config", default_value=default_config,
-                              description="parameter file in pt_bringup/config"),
-        DeclareLaunchArgument("record", default_value="false",
-                              description="also record the topics with record_node"),
-        DeclareLaunchArgument("bag", default_value="pt_control_bag",
-                              description="bag directory when record:=true"),
-        Node(package="pt_bag", executable="record_node", name="record_node",
-             arguments=["--out", LaunchConfiguration("bag")], output="screen",
-             condition=IfCondition(LaunchConfiguration("record"))),
-        Node(package="pt_controller", executable="controller_node", name="controller",
-             parameters=[params], output="screen"),
-    ]
-    if with_observer:
-        nodes.append(Node(package="pt_observer", executable="observer_node", name="observer",
-                          parameters=[params], output="screen"))
-    nodes.append(Node(package="pt_plant_sim", executable="plant_node", name="plant",
-                      parameters=[params], output="screen"))
-    return LaunchDescription(nodes)
+    from pt_bringup.examples import resolve_config
+    from pt_core.config import ClosedLoopConfig
+    from pt_ros_common.signals import blocked_start_prefix
+
+    def arg(name: str) -> str:
+        return LaunchConfiguration(name).perform(context).strip()
+
+    config = arg("config")
+    try:
+        params = resolve_config("" if config else arg("example"), config)
+        cfg = ClosedLoopConfig.from_file(str(params))
+    except ValueError as exc:
+        raise RuntimeError(f"pt_control.launch.py: {exc}") from None
+    record, realtime = _flag(context, "record"), _flag(context, "realtime")
+    namespace, level = arg("namespace"), arg("log_level")
+    overrides = {"managed": True, "use_sim_time": _flag(context, "use_sim_time")}
+    if realtime:
+        overrides["lockstep"] = False
+    # each node starts with SIGINT/SIGTERM blocked until its handler is in place
+    # (pt_ros_common.signals): a Ctrl-C during its start-up is then no KeyboardInterrupt
+    common = dict(namespace=namespace, output="screen", ros_arguments=["--log-level", level],
+                  emulate_tty=False, prefix=blocked_start_prefix() or None)
+    nodes: dict[str, Node] = {}
+
+    def node(pkg: str, exe: str, name: str, **kw) -> None:
+        nodes[name] = Node(package=pkg, executable=exe, name=name, **common, **kw)
+
+    if record:
+        bag = arg("bag") or _dt.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        node("pt_bag", "record_node", "record_node", arguments=["--out", bag],
+             parameters=[{k: v for k, v in overrides.items() if k != "lockstep"}])
+    node("pt_controller", "controller_node", "controller", parameters=[str(params), overrides])
+    if cfg.uses_observer:
+        node("pt_observer", "observer_node", "observer", parameters=[str(params), overrides])
+    node("pt_plant_sim", "plant_node", "plant", parameters=[str(params), overrides])
+    order = [n for n in ("record_node", "observer", "controller", "plant") if n in nodes]
+    manager = Node(package="pt_bringup", executable="lifecycle_manager",
+                   name="lifecycle_manager", **common,
+                   parameters=[{"configure": list(nodes), "activate": order}])
+    actions: list = list(nodes.values()) + [manager]
+    for name, action in [*nodes.items(), ("lifecycle_manager", manager)]:
+        actions.append(RegisterEventHandler(OnProcessExit(
+            target_action=action, on_exit=lambda event, ctx, name=name: _exited(name, event, ctx))))
+    return actions
+
+
+def _exited(name: str, event, context) -> None:
+    """A node that exits with an error during the launch ends the launch with an error."""
+    if event.returncode not in (0, None) and not context.is_shutdown:
+        raise RuntimeError(f"pt_control.launch.py: {name} exited with code {event.returncode}")
+
+
+def pt_control_launch(**defaults: str):
+    """The ``LaunchDescription`` of ``pt_control.launch.py`` (``defaults`` change the
+    arguments' defaults: the ``exampleN.launch.py`` aliases pass ``example``)."""
+    from launch import LaunchDescription
+    from launch.actions import DeclareLaunchArgument, OpaqueFunction
+
+    declared = [DeclareLaunchArgument(name, default_value=defaults.get(name, default),
+                                      description=text)
+                for name, (default, text) in ARGUMENTS.items()]
+    return LaunchDescription(declared + [OpaqueFunction(function=_nodes)])

@@ -35,7 +35,8 @@ def test_shipped_state_feedback_files_load(name, example_path):
     # every value in the file arrives unchanged in the resolved node parameters
     common = raw.get("/**", {}).get("ros__parameters", {})
     for node in ("plant", "controller"):
-        own = raw.get(node, {}).get("ros__parameters", {})
+        own = raw.get(f"/**/{node}", {}).get("ros__parameters", {})
+        assert own, f"{path}: no /**/{node} section (shipped files apply in any namespace)"
         for key, val in {**common, **flatten(own)}.items():
             assert getattr(cfg, node)[key] == val, (node, key)
     assert not cfg.uses_observer
@@ -57,7 +58,7 @@ def test_every_shipped_file_loads(name, example_path, observer_available):
     """Any parameter file shipped in pt_bringup/config is valid (new ones included)."""
     import yaml
     raw = yaml.safe_load(open(example_path(name), encoding="utf-8"))
-    ctrl = raw.get("controller", {}).get("ros__parameters", {})
+    ctrl = raw.get("/**/controller", {}).get("ros__parameters", {})
     if ctrl.get("feedback") == "state_estimate" and not observer_available:
         pytest.skip("output feedback needs pt_core.observer")
     ClosedLoopConfig.from_file(example_path(name))

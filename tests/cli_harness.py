@@ -1,0 +1,109 @@
+"""The real ``ros2`` command line in tests: what a Jazzy user types, on the test's own domain.
+
+``ros2`` comes from a Jazzy install or from the ros2cli kit in ``../shared/ros2cli``
+(``.ci/run`` installs it into the venv and sets ``PT_REQUIRE_ROS2_CLI=1``, which turns a
+missing CLI into a failure).  Without it the tests that need it skip and say why.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import time
+
+import pytest
+
+from ros_harness import RosTestEnv, start_process
+
+ROS2 = shutil.which("ros2")
+REQUIRED = os.environ.get("PT_REQUIRE_ROS2_CLI") == "1"
+MISSING = ("the ros2 CLI is not on PATH: install it with ../shared/ros2cli/install.sh .venv "
+           "(what .ci/run does) or source /opt/ros/jazzy/setup.bash")
+
+#: Words that must never appear in a node's or the launch's output.
+CRASH_WORDS = ("Traceback", "Exception in", "[FATAL]", "process has died")
+
+
+def require_cli() -> str:
+    """The path of ``ros2``; skip (or fail, under ``PT_REQUIRE_ROS2_CLI=1``) without it."""
+    if ROS2 is None:
+        if REQUIRED:
+            pytest.fail(MISSING)
+        pytest.skip(MISSING)
+    return ROS2
+
+
+class Cli:
+    """``ros2`` commands and ``ros2 launch`` runs in one :class:`RosTestEnv`'s domain."""
+
+    def __init__(self, ros: RosTestEnv) -> None:
+        self.ros = ros
+        self.exe = require_cli()
+        self.launches: list[subprocess.Popen] = []
+
+    #: What a fresh ``ros2 daemon`` answers before discovery has caught up (kit README).
+    NOT_YET = ("Node not found", "does not appear to be published yet")
+
+    def run(self, *args: str, timeout: float = 60.0, retry: bool = True
+            ) -> subprocess.CompletedProcess:
+        """``ros2 ARGS...``; retried (4 times) while the daemon does not know the graph yet."""
+        for attempt in range(4):
+            res = subprocess.run([self.exe, *args], env=self.ros.env, capture_output=True,
+                                 text=True, timeout=timeout)
+            text = res.stdout + res.stderr
+            if not (retry and any(w in text for w in self.NOT_YET)):
+                return res
+            time.sleep(1.0 + attempt)
+        return res
+
+    def launch(self, *args: str, name: str = "launch") -> subprocess.Popen:
+        """Start ``ros2 launch pt_bringup pt_control.launch.py ARGS...`` (its own group)."""
+        p = start_process(self.ros, [self.exe, "launch", "pt_bringup", "pt_control.launch.py",
+                                     *args], name)
+        self.launches.append(p)
+        return p
+
+    def interrupt(self, p: subprocess.Popen, timeout: float = 20.0) -> tuple[int, float]:
+        """Ctrl-C: SIGINT to the launch's process group; ``(exit code, seconds to exit)``."""
+        t0 = time.monotonic()
+        os.killpg(p.pid, signal.SIGINT)
+        try:
+            rc = p.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait(5)
+            raise AssertionError(f"the launch did not end within {timeout} s of SIGINT:\n"
+                                 f"{self.ros.log(p)[-4000:]}")
+        return rc, time.monotonic() - t0
+
+    def output(self, p: subprocess.Popen) -> str:
+        return self.ros.log(p)
+
+    def close(self) -> None:
+        for p in self.launches:
+            if p.poll() is None:
+                try:
+                    self.interrupt(p)
+                except AssertionError:
+                    pass
+        subprocess.run([self.exe, "daemon", "stop"], env=self.ros.env, capture_output=True,
+                       timeout=30)
+
+
+def assert_clean(text: str, what: str) -> None:
+    """No traceback, no 'Exception in', no died process in ``text``."""
+    for word in CRASH_WORDS:
+        assert word not in text, f"{what}: {word!r} in the output:\n{text[-4000:]}"
+
+
+def wait_status(ros: RosTestEnv, status, cond, timeout: float, what: str) -> None:
+    """Spin until ``cond(last status data)`` holds for the plant's ``~/status``."""
+    ros.spin_until(lambda: len(status) > 0 and cond(status[-1].data), timeout, what)
+
+
+def started_pids(launch_output: str) -> list[int]:
+    """The pids of the processes a launch reports as started."""
+    import re
+    return [int(m) for m in re.findall(r"process started with pid \[(\d+)\]", launch_output)]

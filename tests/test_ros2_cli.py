@@ -1,0 +1,299 @@
+"""The ROS 2 way, for real: ``ros2 launch``, ``ros2 param``, ``ros2 lifecycle``, ``ros2 topic``,
+``ros2 node`` and ``ros2 service`` as a Jazzy user types them (README, "The native ROS way").
+
+Every test runs on a domain of its own (the ``ros`` fixture) and ends what it started; the
+CLI comes from a Jazzy install or the ros2cli kit (tests/cli_harness.py says what happens
+without it).
+"""
+
+from __future__ import annotations
+
+import random
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cli_harness import assert_clean, started_pids, wait_status
+from pt_bag.bag_io import read_array
+from pt_core.config import ClosedLoopConfig
+from pt_core.simulate import simulate_sampled
+from ros_harness import CONFIG, derived_params, start_process
+
+EXAMPLES = {"1": "example1_ntv", "2": "example2_output_feedback", "3": "example3_smc_tp2"}
+
+
+def _unique(arr):
+    """Samples by time (first copy; a lockstep re-send and the deactivation u = 0 repeat a
+    time) and a check that a repeated state sample is the same sample."""
+    t, idx = np.unique(arr.t, return_index=True)
+    return t, arr.data[idx, 1:]
+
+
+def _done(data) -> bool:
+    return data[2] == 1.0
+
+
+def _run_to_end(cli, args, ns: str = "", timeout: float = 180.0):
+    """Launch, wait for the end of the episode, Ctrl-C; returns the launch's output."""
+    status = cli.ros.collect(f"{ns}/plant/status")
+    p = cli.launch(*args)
+    wait_status(cli.ros, status, _done, timeout, "the episode to end")
+    rc, took = cli.interrupt(p)
+    out = cli.output(p)
+    assert rc == 0, out[-4000:]
+    assert_clean(out, "ros2 launch")
+    return out, status
+
+
+def _matches_pt_core(bag: Path, params: Path, ns: str = "", changes=None):
+    """The bag holds every sample of pt_core's sampled-data run from t = 0, and equal values."""
+    cfg = ClosedLoopConfig.from_file(str(params))
+    ref = simulate_sampled(cfg, changes=changes)
+    st = read_array(bag, f"{ns}/state")
+    assert st.t[0] == 0.0, f"the bag's first state sample is at t = {st.t[0]}"
+    t, x = _unique(st)
+    np.testing.assert_array_equal(t, ref.t, err_msg="state: not every sample of the episode")
+    np.testing.assert_allclose(x, ref.x, rtol=1e-12, atol=0)
+    tu, u = _unique(read_array(bag, f"{ns}/control"))
+    np.testing.assert_array_equal(tu, ref.t, err_msg="control: not every sample")
+    np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=1e-300)
+    if cfg.uses_observer:
+        te, xe = _unique(read_array(bag, f"{ns}/state_estimate"))
+        np.testing.assert_array_equal(te, ref.t)
+        np.testing.assert_allclose(xe, ref.xhat, rtol=1e-12, atol=1e-300)
+    return cfg, ref, (tu, u[:, 0])
+
+
+@pytest.mark.parametrize("example", sorted(EXAMPLES))
+def test_launch_records_every_sample_and_equals_pt_core(cli, example):
+    bag = cli.ros.tmp / "bag"
+    _run_to_end(cli, [f"example:={example}", "record:=true", f"bag:={bag}"])
+    _matches_pt_core(bag, CONFIG / f"{EXAMPLES[example]}.yaml")
+
+
+def test_launch_under_a_namespace_applies_the_parameter_file(cli):
+    bag = cli.ros.tmp / "bag"
+    _run_to_end(cli, ["example:=3", "namespace:=sim", "record:=true", f"bag:={bag}"], ns="/sim")
+    first = read_array(bag, "/sim/state").data[0]
+    assert list(first) == [0.0, 1.0, -1.0]   # t = 0 and x0 of example3_smc_tp2.yaml
+    topics = {t.split("/")[1] for t in _bag_topics(bag) if t != "/clock"}
+    assert topics == {"sim"}, _bag_topics(bag)
+    _matches_pt_core(bag, CONFIG / "example3_smc_tp2.yaml", ns="/sim")
+
+
+def _bag_topics(bag):
+    from pt_bag.bag_io import bag_topics
+    return sorted(bag_topics(bag))
+
+
+def _long_example1(ros, tp: float = 20.0):
+    """Example 1 with tp and duration long enough for CLI calls mid-episode."""
+    return derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "long.yaml",
+                          plant={"duration": tp + 1.0}, controller={"tp": tp})
+
+
+def _t_now(cli) -> float:
+    """The plant's sample time now: the first sample of a new (volatile) subscription, which
+    gets nothing of the backlog a busy probe may still hold."""
+    fresh = cli.ros.collect("/plant/status")
+    cli.ros.spin_until(lambda: len(fresh) > 0, 30.0, "a fresh status sample")
+    t = fresh[0].data[0]
+    cli.ros.node.destroy_subscription(fresh.sub)
+    return t
+
+
+def test_param_set_refuses_with_the_rule_and_a_change_acts_at_the_next_sample(cli):
+    params = _long_example1(cli.ros, tp=30.0)
+    bag = cli.ros.tmp / "bag"
+    status = cli.ros.collect("/plant/status")
+    p = cli.launch(f"config:={params}", "record:=true", f"bag:={bag}")
+    wait_status(cli.ros, status, lambda d: d[0] > 0.05, 120.0, "the episode to start")
+    res = cli.run("param", "set", "/controller", "ntv.k", "2.0")
+    said = res.stdout + res.stderr   # upstream: the refusal on stderr, and exit code 0
+    assert "Setting parameter failed: ntv.k: must be > order n = 3 when r = 1" in said, said
+    got = cli.run("param", "get", "/controller", "ntv.k")
+    assert "Double value is: 6.0" in got.stdout, got.stdout + got.stderr
+    t_before = _t_now(cli)
+    res = cli.run("param", "set", "/controller", "ntv.k", "8.0")
+    assert res.stdout.strip() == "Set parameter successful", res.stdout + res.stderr
+    t_after = _t_now(cli)
+    wait_status(cli.ros, status, _done, 180.0, "the episode to end")
+    rc, _ = cli.interrupt(p)
+    assert rc == 0 and t_after < 29.0, t_after   # the change came before tp
+    # the recorded controls are pt_core's, with k = 8 from one sample on
+    cfg = ClosedLoopConfig.from_file(str(params))
+    base = simulate_sampled(cfg)
+    tu, u = _unique(read_array(bag, "control"))
+    j = int(np.nonzero(u[:, 0] != base.u)[0][0])
+    assert t_before <= tu[j] <= t_after, (tu[j], t_before, t_after)
+    _matches_pt_core(bag, params, changes={j: {"controller": {"ntv.k": 8.0}}})
+
+
+def _fresh(cli, topic: str):
+    """A new subscription, matched: it sees what is published from now on, no backlog."""
+    box = cli.ros.collect(topic)
+    cli.ros.spin_until(lambda: box.sub.get_publisher_count() > 0, 30.0, f"{topic} to match")
+    return box
+
+
+def test_lifecycle_deactivate_holds_the_plant_activate_resumes_reset_restarts(cli):
+    params = _long_example1(cli.ros)
+    status = cli.ros.collect("/plant/status")
+    p = cli.launch(f"config:={params}")
+    wait_status(cli.ros, status, lambda d: d[0] > 0.5, 120.0, "t = 0.5")
+    control = _fresh(cli, "/control")
+    res = cli.run("lifecycle", "set", "/controller", "deactivate")
+    assert "Transitioning successful" in res.stdout, res.stdout + res.stderr
+    assert "inactive" in cli.run("lifecycle", "get", "/controller").stdout
+    cli.ros.spin_until(lambda: len(control) and control[-1].data[1] == 0.0, 10.0,
+                       "the deactivation's u = 0")
+    held = _fresh(cli, "/plant/status")
+    end = time.monotonic() + 2.0
+    cli.ros.spin_until(lambda: time.monotonic() > end, 10.0, "2 s")
+    times = {m.data[0] for m in held}
+    assert len(times) == 1, f"the plant moved on while the controller was inactive: {times}"
+    t_held = times.pop()
+    # out of order: refused by the CLI with the available transitions; the node lives on
+    res = cli.run("lifecycle", "set", "/controller", "deactivate")
+    assert res.returncode != 0 and "Unknown transition requested" in res.stderr, res
+    resumed = _fresh(cli, "/plant/status")
+    res = cli.run("lifecycle", "set", "/controller", "activate")
+    assert "Transitioning successful" in res.stdout, res.stdout + res.stderr
+    wait_status(cli.ros, resumed, lambda d: d[0] > t_held + 0.5, 60.0, "the plant to resume")
+    restarted = _fresh(cli, "/plant/status")
+    res = cli.run("service", "call", "/plant/reset", "std_srvs/srv/Trigger")
+    assert "success=True" in res.stdout, res.stdout + res.stderr
+    cli.ros.spin_until(lambda: any(m.data[0] == 0.0 for m in restarted), 30.0, "t = 0 again")
+    wait_status(cli.ros, restarted, lambda d: 0.2 < d[0] < t_held, 60.0, "a new episode")
+    assert cli.interrupt(p)[0] == 0
+    assert_clean(cli.output(p), "ros2 launch")
+
+
+def test_topic_echo_shows_the_layout_and_node_list_the_launched_nodes(cli):
+    params = _long_example1(cli.ros)
+    status = cli.ros.collect("/plant/status")
+    p = cli.launch(f"config:={params}", "record:=true", f"bag:={cli.ros.tmp / 'bag'}")
+    wait_status(cli.ros, status, lambda d: d[0] > 0.1, 120.0, "the episode to start")
+    echo = cli.run("topic", "echo", "--once", "/state")
+    assert "label: t,x1,x2,x3" in echo.stdout, echo.stdout + echo.stderr
+    nodes = cli.run("node", "list").stdout.split()
+    ours = sorted(n for n in nodes if n != "/test_probe")
+    assert ours == ["/controller", "/plant", "/record_node"], nodes   # the manager has left
+    listed = cli.run("param", "list", "/controller").stdout
+    assert "ntv.k" in listed and "smc." not in listed and "managed" in listed
+    described = cli.run("param", "describe", "/controller", "ntv.k").stdout
+    assert "Constraints:" in described or "must be > 0 and <= 1e+06" in described, described
+    assert cli.interrupt(p)[0] == 0
+
+
+def test_ros2_run_with_a_node_scoped_override(cli):
+    """``ros2 run ... -p controller:tp:=3.0`` beats the file's controller entry."""
+    ros = cli.ros
+    proc = start_process(ros, [cli.exe, "run", "pt_controller", "controller_node", "--ros-args",
+                               "--params-file", str(CONFIG / "example1_ntv.yaml"),
+                               "-p", "controller:tp:=3.0"], "run")
+    got = cli.run("param", "get", "/controller", "tp")
+    assert "Double value is: 3.0" in got.stdout, got.stdout + got.stderr
+    assert "active" in cli.run("lifecycle", "get", "/controller").stdout
+    assert ros.stop(proc) == 0
+    assert_clean(ros.log(proc), "ros2 run")
+
+
+def test_realtime_sim_time_and_log_level_arguments(cli):
+    params = derived_params(CONFIG / "example1_ntv.yaml", cli.ros.tmp / "rt.yaml",
+                            **{"/**": {"rate_hz": 200.0}}, plant={"duration": 2.0},
+                            controller={"tp": 1.5, "guard.freeze_before": 0.05})
+    out, status = _run_to_end(cli, [f"config:={params}", "realtime:=true", "use_sim_time:=true",
+                                    "log_level:=warn"])
+    # the nodes log warnings only (the launch's own lines stay INFO)
+    assert not re.search(r"\[\w+_node-\d+\] \[INFO\]", out), out[-3000:]
+    ks = [m.data[1] for m in status]
+    assert ks[-1] == 400.0   # 2 s at 200 Hz, in real time
+
+
+@pytest.mark.parametrize("args,words", [
+    (["example:=9"], ["unknown example '9'"]),
+    (["config:=/nonexistent/p.yaml"], ["/nonexistent/p.yaml does not exist"]),
+    (["record:=maybe"], ["record:=maybe: must be true or false"]),
+])
+def test_a_bad_launch_argument_ends_the_launch_at_once(cli, args, words):
+    p = cli.launch(*args)
+    rc = p.wait(60)
+    out = cli.output(p)
+    assert rc != 0 and all(w in out for w in words), out[-3000:]
+    assert "process started" not in out   # no node was started
+
+
+def test_a_bad_value_in_the_file_names_the_file_and_the_rule(cli):
+    params = derived_params(CONFIG / "example1_ntv.yaml", cli.ros.tmp / "bad.yaml",
+                            controller={"ntv.k": 2.0})
+    p = cli.launch(f"config:={params}")
+    rc = p.wait(60)
+    out = cli.output(p)
+    assert rc != 0 and "ntv.k: must be > order n = 3" in out and "process started" not in out
+
+
+def test_a_recorder_that_cannot_start_stops_the_launch(cli):
+    bag = cli.ros.tmp / "bag"
+    bag.mkdir()
+    p = cli.launch("example:=1", "record:=true", f"bag:={bag}")
+    rc = p.wait(120)
+    out = cli.output(p)
+    assert rc != 0, out[-3000:]
+    assert "exists already" in out and "record_node could not configure" in out, out[-3000:]
+    _all_gone(started_pids(out))
+
+
+def _alive(pid: int) -> bool:
+    """Running (a zombie waiting to be reaped by init does not count)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def _all_gone(pids, started: bool = True) -> None:
+    """No process the launch started is left (and, with ``started``, it started some)."""
+    assert pids or not started, "the launch started no process"
+    end = time.monotonic() + 5.0   # a node whose launch ended first stops on its own (pdeathsig)
+    while any(_alive(pid) for pid in pids) and time.monotonic() < end:
+        time.sleep(0.05)
+    left = [pid for pid in pids if _alive(pid)]
+    if left:
+        cmd = [open(f"/proc/{p}/cmdline").read().replace("\0", " ")[:200] for p in left]
+        raise AssertionError(f"processes of the launch still running: {left} {cmd}")
+
+
+def test_sigint_at_any_moment_ends_everything_cleanly(cli):
+    """20 Ctrl-C at random moments: start-up, mid-episode, at tp, after the end.
+
+    The moments count from the launch's first line: before it, ``ros2`` itself is still
+    loading its Python modules, and a Ctrl-C there gives upstream ros2cli's
+    KeyboardInterrupt traceback (outside this project; the same on a Jazzy install)."""
+    params = derived_params(CONFIG / "example1_ntv.yaml", cli.ros.tmp / "short.yaml",
+                            plant={"duration": 3.0}, controller={"tp": 2.0})
+    rng = random.Random(20261216)
+    took = []
+    for i in range(20):
+        bag = cli.ros.tmp / f"bag{i}"
+        p = cli.launch(f"config:={params}", "record:=true", f"bag:={bag}", name=f"launch{i}")
+        cli.ros.spin_until(lambda: "[INFO] [launch]" in cli.output(p), 60.0, "ros2 launch")
+        time.sleep(rng.uniform(0.0, 8.0))
+        rc, seconds = cli.interrupt(p)
+        took.append(seconds)
+        out = cli.output(p)
+        assert rc == 0, f"run {i}: exit {rc}\n{out[-4000:]}"
+        assert_clean(out, f"run {i}")
+        _all_gone(started_pids(out), started=False)   # Ctrl-C may come before any start
+        if bag.exists():   # the recorder had configured: its bag is closed and readable
+            assert (bag / "metadata.yaml").exists(), f"run {i}: the bag was not closed"
+            if "/state" in _bag_topics(bag):
+                st = read_array(bag, "state")   # empty when the episode had not begun
+                assert len(st) == 0 or st.t[0] == 0.0, f"run {i}: a bag without t = 0"
+    print(f"\nSIGINT to exit (s): {' '.join(f'{t:.2f}' for t in took)}; median "
+          f"{np.median(took):.2f}, max {max(took):.2f}")
+    assert max(took) < 2.0   # the issue's bound (measured: see docs/RELIABILITY.md)
