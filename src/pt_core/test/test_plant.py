@@ -230,3 +230,71 @@ def test_fast_path_is_bit_identical_for_the_chain(seed):
         u = float(rng.uniform(-3, 3))
         assert np.array_equal(plant.step(x0, u, 0.25, 1e-3),
                               plant.step(x0[:, None], u, 0.25, 1e-3)[:, 0])
+
+
+# ----------------------------------------------------------------- time-varying input
+
+class _Ramp(Disturbance):
+    """d(x, t) = slope * t: a ramp entering the last equation (test-only, like the shipped
+    kinds it provides both the numpy and the plain-float evaluation)."""
+
+    def __init__(self, slope: float) -> None:
+        super().__init__("sinusoids", [0.0], [0.0], [0.0])   # any kind but "none"
+        self.slope = slope
+
+    def __call__(self, t, x):
+        return self.slope * t
+
+    def scalar(self, t, x):
+        return self.slope * t
+
+
+_AMPS, _FREQS, _PHASES = [0.8, 0.3], [3.0, 11.0], [0.4, 1.7]
+_TIME_VARYING = {
+    "sinusoids": (lambda: Disturbance("sinusoids", _AMPS, _FREQS, _PHASES),
+                  lambda t: sum(A * math.sin(w * t + p) for A, w, p in zip(_AMPS, _FREQS, _PHASES))),
+    "ramp": (lambda: _Ramp(1.3), lambda t: 1.3 * t),
+}
+_A_TV = np.array([-4.0, 1.0, -2.0])
+
+
+def _solve_ivp_reference(a, d_of_t, x0, u, t0, t1):
+    """x_i' = x_{i+1}, x_n' = a.x + u + d(t), written out here (not the plant's rhs),
+    integrated by DOP853 at rtol 1e-11."""
+    from scipy.integrate import solve_ivp
+
+    def f(t, x):
+        return np.append(x[1:], a @ x + u + d_of_t(t))
+    sol = solve_ivp(f, (t0, t1), x0, method="DOP853", rtol=1e-11, atol=1e-14)
+    assert sol.success
+    return sol.y[:, -1]
+
+
+@pytest.mark.parametrize("path", ["one_state_floats", "batch"])
+@pytest.mark.parametrize("kind", sorted(_TIME_VARYING))
+def test_rk4_with_time_varying_disturbance_is_fourth_order_against_solve_ivp(kind, path):
+    """The stage times matter once the input varies in time: with d = sum A sin(w t + phi)
+    or d = c t the step over [t0, t0 + dt] must follow solve_ivp with RK4's 4th order
+    (error / 16 per halving of the sub-step) on both code paths.  A stage taken at the
+    wrong time (e.g. k4 at t + h/2) drops the error to 2nd order and leaves a 1e-4 error
+    at 8 sub-steps."""
+    make_d, d_of_t = _TIME_VARYING[kind]
+    X0 = np.array([[0.5, -1.0, 1.5], [-0.3, 0.2, 0.0], [0.8, 0.4, -1.0]])   # (n, N)
+    U = np.array([0.7, -1.2, 0.0])
+    t0, dt = 0.37, 0.5
+    ref = np.column_stack([_solve_ivp_reference(_A_TV, d_of_t, X0[:, j], U[j], t0, t0 + dt)
+                           for j in range(X0.shape[1])])
+    errs = []
+    for substeps in (8, 16, 32):
+        plant = CanonicalPlant(_A_TV, disturbance=make_d(), substeps=substeps)
+        if path == "batch":
+            got = plant.step(X0, U, t0, dt)
+            assert got.shape == X0.shape
+            errs.append(np.max(np.abs(got - ref)))
+        else:
+            errs.append(max(np.max(np.abs(plant.step(X0[:, j], float(U[j]), t0, dt) - ref[:, j]))
+                            for j in range(X0.shape[1])))
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all((ratios > 14.5) & (ratios < 18.5)), ratios   # measured 16.4-17.2
+    assert errs[0] < 1e-5    # measured 3.0e-6 (sinusoids), 3.4e-6 (ramp)
+    assert errs[-1] < 3e-8   # measured 1.1e-8, 1.2e-8 (reference: rtol 1e-11)
