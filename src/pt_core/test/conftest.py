@@ -7,8 +7,10 @@
   recursion (7)-(8) of Theorem 1 by nested central differences along the
   polynomial flow of the chain of integrators.  It shares no code with
   :mod:`pt_core.jet` (no jets, no Riccati identity, h from its definition (2)).
-* ``observer_available``: whether ``pt_core.observer`` imports and builds
-  (another part of the project; its tests live elsewhere).
+
+No core test is conditional: the test dependencies (sympy, mpmath, hypothesis) are
+installed by the bootstrap (``requirements-python.txt``) and imported plainly, and a
+missing shipped parameter file or a broken observer module is a failure.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import copy
 import os
 from pathlib import Path
 
+import mpmath
 import numpy as np
 import pytest
 
@@ -31,16 +34,14 @@ SEED = int(os.environ.get("PT_CORE_TEST_SEED", "20240611"))
 def config_path(name: str) -> str:
     """Absolute path of a shipped parameter file, e.g. ``config_path('example1_ntv')``."""
     p = CONFIG_DIR / f"{name}.yaml"
-    if not p.exists():
-        pytest.skip(f"shipped parameter file {p} not found")
+    assert p.is_file(), f"shipped parameter file {p} is missing"
     return str(p)
 
 
 @pytest.fixture(scope="session")
 def config_dir() -> Path:
     """Directory of the shipped parameter files."""
-    if not CONFIG_DIR.is_dir():
-        pytest.skip(f"{CONFIG_DIR} not found")
+    assert CONFIG_DIR.is_dir(), f"{CONFIG_DIR} is missing"
     return CONFIG_DIR
 
 
@@ -117,8 +118,7 @@ class MPReference:
                  step: str = "1e-12"):
         # n - 1 nested differences with step 1e-12 amplify round-off by 1e12^(n-1)
         dps = dps if dps is not None else max(80, 30 + 12 * n)
-        import mpmath as mp
-        self.mp = mp
+        mp = self.mp = mpmath
         with mp.workdps(dps):
             self.n, self.r = n, r
             self.k, self.a, self.b, self.tp = (mp.mpf(str(v)) if not isinstance(v, mp.mpf)
@@ -177,33 +177,7 @@ class MPReference:
 @pytest.fixture(scope="session")
 def mp_ref():
     """``mp_ref(n, r, k, a, b, tp)`` -> :class:`MPReference`."""
-    pytest.importorskip("mpmath")
     return MPReference
-
-
-# --------------------------------------------------------------------------- observer
-
-def _observer_ok() -> bool:
-    try:
-        from pt_core.config import ClosedLoopConfig
-        import pt_core.observer  # noqa: F401
-        p = CONFIG_DIR / "example2_output_feedback.yaml"
-        if p.exists():
-            ClosedLoopConfig.from_file(str(p))
-        return True
-    except Exception:  # noqa: BLE001 - any failure means "not available"
-        return False
-
-
-@pytest.fixture(scope="session")
-def observer_available() -> bool:
-    return _observer_ok()
-
-
-@pytest.fixture(scope="session")
-def require_observer(observer_available):
-    if not observer_available:
-        pytest.skip("pt_core.observer is missing or broken (its tests are written separately)")
 
 
 os.environ.setdefault("MPLBACKEND", "Agg")

@@ -16,12 +16,12 @@ import math
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from pt_core.baselines import LinearStateFeedback, Song2017, ntv_linear_limit_gains
 from pt_core.ntv import NTVStateFeedback
 from pt_core.schedule import PHASE_ASYMPTOTIC, PHASE_POST, PHASE_PRESCRIBED
 
-sp = pytest.importorskip("sympy")
 
 
 def _sympy_linear_gains(n):

@@ -25,7 +25,7 @@ def test_writes_trajectory_metrics_and_figures(tmp_path, example_path, capsys):
     assert rc == 0
     lines = (out / "trajectory.csv").read_text().splitlines()
     assert lines[0] == "t,x1,x2,x3,u"
-    data = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    data = np.loadtxt(lines[1:], delimiter=",")      # the rows below the header
     assert data.shape == (7001, 5)
     np.testing.assert_allclose(data[:, 0], np.arange(7001) / 1000.0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(data[0, 1:4], [-1.0, 0.0, 1.0])
@@ -76,7 +76,7 @@ def test_continuous_mode(tmp_path, example_path, capsys):
     assert "pt-sim: run failed: continuous reference failed" in capsys.readouterr().err
 
 
-def test_output_feedback_writes_estimates(tmp_path, example_path, require_observer):
+def test_output_feedback_writes_estimates(tmp_path, example_path):
     out = tmp_path / "ex2"
     rc = main(["--params-file", example_path("example2_output_feedback"), "--out", str(out),
                "--duration", "1.0", "--no-plots"])

@@ -24,19 +24,17 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
-hyp = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, assume, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
-from pt_core.baselines import LinearStateFeedback, Song2017, ntv_linear_limit_gains  # noqa: E402
-from pt_core.config import build_controller  # noqa: E402
-from pt_core.hfunc import h_and_dh, h_scalar  # noqa: E402
-from pt_core.ntv import NTVStateFeedback  # noqa: E402
-from pt_core.observer import PrescribedTimeObserver, frozen_rate_factor  # noqa: E402
-from pt_core.params import resolve_params  # noqa: E402
-from pt_core.plant import CanonicalPlant, Disturbance, MeasurementNoise  # noqa: E402
-from pt_core.smc import PTSlidingMode  # noqa: E402
+from pt_core.baselines import LinearStateFeedback, Song2017, ntv_linear_limit_gains
+from pt_core.config import build_controller
+from pt_core.hfunc import h_and_dh, h_scalar
+from pt_core.ntv import NTVStateFeedback
+from pt_core.observer import PrescribedTimeObserver, frozen_rate_factor
+from pt_core.params import resolve_params
+from pt_core.plant import CanonicalPlant, Disturbance, MeasurementNoise
+from pt_core.smc import PTSlidingMode
 
 FUZZ = settings(max_examples=300, deadline=None, database=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])

@@ -9,15 +9,13 @@ from __future__ import annotations
 
 import math
 
+import mpmath as mp
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from pt_core.hfunc import check_h_params, dh, h, h_and_dh, h_scalar
-
-mp = pytest.importorskip("mpmath")
-hyp = pytest.importorskip("hypothesis")
-from hypothesis import assume, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 DPS = 60
 

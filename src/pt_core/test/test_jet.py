@@ -17,14 +17,15 @@ import functools
 import math
 import time
 
+import mpmath as mp
 import numpy as np
 import pytest
+import sympy as sp
 
 from pt_core.hfunc import h_scalar
 from pt_core.jet import chain_function, chain_source
 from pt_core.ntv import NTVStateFeedback, ntv_auxiliary
 
-mp = pytest.importorskip("mpmath")
 
 RTOL = 1e-10
 
@@ -64,7 +65,6 @@ def _assert_close(chain_out, ref_out, rtol=RTOL, what=""):
 
 def _mp_eval(expr, env, cache):
     """Evaluate a sympy expression tree in mpmath, sharing common subtrees."""
-    sp = pytest.importorskip("sympy")
     hit = cache.get(expr)
     if hit is not None:
         return hit
@@ -90,7 +90,6 @@ def _mp_eval(expr, env, cache):
 
 @functools.lru_cache(maxsize=None)
 def _sympy_chain_exprs(n: int, r: int):
-    sp = pytest.importorskip("sympy")
     xs = sp.symbols(f"x1:{n + 1}", real=True)
     t, k, a, b, tp = sp.symbols("t k a b t_p", real=True)
     mu = 1 / (tp - t)

@@ -42,23 +42,19 @@ def test_shipped_state_feedback_files_load(name, example_path):
 
 
 @pytest.mark.parametrize("name", SHIPPED_OUTPUT)
-def test_shipped_output_feedback_files_load(name, example_path, require_observer):
+def test_shipped_output_feedback_files_load(name, example_path):
     cfg = ClosedLoopConfig.from_file(example_path(name))
     assert cfg.uses_observer and cfg.observer["T"] <= cfg.controller["tp"]
 
 
-ALL_SHIPPED = sorted(p.stem for p in
-                     (Path(__file__).resolve().parents[2] / "pt_bringup" / "config").glob("*.yaml"))
+# the files named above and any other shipped one: the parameter set is never empty
+ALL_SHIPPED = sorted(set(SHIPPED_STATE + SHIPPED_OUTPUT) | {
+    p.stem for p in (Path(__file__).resolve().parents[2] / "pt_bringup" / "config").glob("*.yaml")})
 
 
 @pytest.mark.parametrize("name", ALL_SHIPPED)
-def test_every_shipped_file_loads(name, example_path, observer_available):
+def test_every_shipped_file_loads(name, example_path):
     """Any parameter file shipped in pt_bringup/config is valid (new ones included)."""
-    import yaml
-    raw = yaml.safe_load(open(example_path(name), encoding="utf-8"))
-    ctrl = raw.get("controller", {}).get("ros__parameters", {})
-    if ctrl.get("feedback") == "state_estimate" and not observer_available:
-        pytest.skip("output feedback needs pt_core.observer")
     ClosedLoopConfig.from_file(example_path(name))
 
 
@@ -225,7 +221,7 @@ def test_guas_linear_law_derives_gains():
     np.testing.assert_allclose(law.K, [0.5 ** 3 + 1.0, 3 * 0.25 + 2, 1.5])
 
 
-def test_output_feedback_needs_T_le_tp(require_observer):
+def test_output_feedback_needs_T_le_tp():
     with pytest.raises(ValueError, match=r"observer\.T: must be <= controller\.tp"):
         ClosedLoopConfig.from_sections({"controller": {"feedback": "state_estimate",
                                                        "tp": 3.0},
@@ -236,7 +232,7 @@ def test_output_feedback_needs_T_le_tp(require_observer):
     assert cfg.uses_observer
 
 
-def test_observer_parameter_rules(require_observer):
+def test_observer_parameter_rules():
     with pytest.raises(ValueError, match=r"observer\.T: expected double"):
         ClosedLoopConfig.from_sections({"controller": {"feedback": "state_estimate"},
                                         "observer": {"T": 4}})

@@ -77,7 +77,7 @@ def test_batch_equals_single_runs(law, make_cfg, seed):
         np.testing.assert_allclose(ub[:, j], tr.u[::10], rtol=1e-10, atol=1e-11)
 
 
-def test_batch_rejects_output_feedback(require_observer, example_path):
+def test_batch_rejects_output_feedback(example_path):
     from pt_core.config import ClosedLoopConfig
     cfg = ClosedLoopConfig.from_file(example_path("example2_output_feedback"))
     with pytest.raises(ValueError, match="feedback"):

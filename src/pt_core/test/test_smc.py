@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import mpmath as mp
 import numpy as np
 import pytest
 
@@ -19,7 +20,6 @@ from pt_core.plant import Disturbance
 from pt_core.schedule import PHASE_POST, PHASE_PRESCRIBED
 from pt_core.smc import PTSlidingMode, default_l_gains
 
-mp = pytest.importorskip("mpmath")
 
 
 def _law(n=2, tp=2.0, **kw):
