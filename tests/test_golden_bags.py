@@ -5,8 +5,9 @@ and ``tests/golden.py``) with the project's ``record_node`` from lockstep runs o
 nodes, each with the parameter file stored next to it. A fresh node started from the
 install tree with that file, fed the recorded inputs in lockstep, must reproduce the
 recorded outputs to 1e-12 relative, sample by sample; a change in any law shows up as a
-readable diff (first diverging sample). Regenerate the bags only for an intended change of
-behaviour.
+readable diff (first diverging sample). The Example 3 bag is also compared with a fresh
+pt_core simulation of its file, on which the paper's claims are checked. Regenerate the bags
+only for an intended change of behaviour.
 """
 
 from __future__ import annotations
@@ -185,33 +186,49 @@ def test_example2_observer_reproduces_golden_estimate(ros):
                          labels=labels)
 
 
-# --------------------------------------------------------- the paper's claims, bag only
+# ------------------------------------------- the paper's claims, bag against pt_core
 
 
-def test_example3_claims_from_the_golden_bag():
-    plant, controller = _section(G3, "plant"), _section(G3, "controller")
-    assert plant["disturbance.type"] == "example3"   # F = 0.03 x1 + 0.01 sin x2 + 0.02 sin 2t
-    tp = controller["tp"]
-    t, x, _ = samples_of_bag(G3.bag, "state")
-    tu, u, _ = samples_of_bag(G3.bag, "control")
-    u = u[:, 0]
-    assert np.array_equal(t, tu) and t[-1] >= 3 * tp
+def test_example3_bag_is_pt_core_s_simulation_and_shows_the_paper_s_claims():
+    """The golden Example 3 bag against a fresh :func:`simulate_sampled` of its own
+    parameter file (the nodes run the same calls, so sample for sample to round-off), and
+    Theorem 3's claims on that fresh full-rate run: converged at tp, held at the origin
+    after tp by a control whose running mean is -F against the persistent disturbance."""
+    from pt_core.config import ClosedLoopConfig
+    from pt_core.simulate import last_sample_before, simulate_sampled
+
+    cfg = ClosedLoopConfig.from_file(str(G3.params))
+    assert cfg.plant["disturbance.type"] == "example3"   # F = 0.03 x1 + 0.01 sin x2 + 0.02 sin 2t
+    fresh = simulate_sampled(cfg)
+    t_bag, x_bag, labels = samples_of_bag(G3.bag, "state")
+    tu_bag, u_bag, ulabels = samples_of_bag(G3.bag, "control")
+    assert t_bag.size == tu_bag.size == fresh.t.size // G3.every + 1 == 801
+    keep = np.isin(fresh.t, t_bag)
+    assert_samples_equal(t_bag, x_bag, fresh.t[keep], fresh.x[keep], rtol=1e-12,
+                         what="state", labels=labels)           # measured: identical
+    assert_samples_equal(tu_bag, u_bag, fresh.t[keep], fresh.u[keep], rtol=1e-12,
+                         what="control", labels=ulabels)        # measured: identical
+
+    tp = cfg.controller["tp"]
+    t, x, u = fresh.t, fresh.x, fresh.u
+    assert t[-1] >= 3 * tp
     norm = np.linalg.norm(x, axis=1)
-    assert norm[0] > 1.0                                   # x0 = [1, -1]
-    before = t < tp
-    i = np.nonzero(before)[0][-1]
-    assert tp - t[i] <= 0.0101                             # the last sample before tp
-    assert norm[i] < 1e-4 * norm[0]                        # converged at tp
+    assert norm[0] == pytest.approx(math.sqrt(2.0))             # x0 = [1, -1]
+    i = last_sample_before(t, tp)
+    assert t[i] == pytest.approx(tp - 1e-3)
+    assert norm[i] < 3e-5 * norm[0]                             # measured 4.3e-6 * norm[0]
     after = t >= tp
-    assert np.max(norm[after]) < 1e-4 * norm[0]           # held at the origin after tp ...
-    assert np.max(np.abs(u[after])) > 1e-3                 # ... by a control working against F:
-    w = 25                                                 # its running mean is -F(0, t)
+    assert np.max(norm[after]) < 1e-4 * norm[0]                 # measured 3.4e-5 * norm[0]
+    # ... held there by a control working against F: its running mean is -F(0, t)
+    assert np.max(np.abs(u[after])) > 5e-3                      # measured 0.030
+    w = 25
     mean_u = np.convolve(u[after], np.ones(w) / w, mode="valid")
     t_mid = t[after][w // 2: w // 2 + mean_u.size]
-    assert np.corrcoef(mean_u, -0.02 * np.sin(2 * t_mid))[0, 1] > 0.8
+    assert np.max(np.abs(mean_u + 0.02 * np.sin(2 * t_mid))) < 5e-3   # measured 2.4e-3
+    assert np.corrcoef(mean_u, -0.02 * np.sin(2 * t_mid))[0, 1] > 0.99  # measured 0.9976
     assert np.all(np.isfinite(u)) and np.all(np.isfinite(x))
-    assert np.max(np.abs(u)) < 1.0                         # bounded (0.865 measured)
-    assert np.max(np.abs(u[after])) < 0.05                 # ~ dbar after tp
+    assert np.max(np.abs(u)) < 1.0                              # bounded: measured 0.865
+    assert np.max(np.abs(u[after])) < 0.05                      # ~ dbar after tp: measured 0.030
 
 
 # ------------------------------------------------------------- the comparison itself
