@@ -108,10 +108,10 @@ def test_canonical_form_random(n):
         e1 = np.zeros(n)
         e1[0] = 1.0
         A_xi = shift(n) + np.outer(Dxi, e1)
-        tol = 1e-10 * np.linalg.cond(M)
-        np.testing.assert_allclose(M @ A @ Minv, A_xi, atol=tol)
-        np.testing.assert_allclose(M @ B, Bxi, atol=tol)
-        np.testing.assert_allclose(c @ Minv, e1, atol=tol)
+        tol = 2e-15 * np.linalg.cond(M)     # measured at most 2.4e-16 cond(M)
+        np.testing.assert_allclose(M @ A @ Minv, A_xi, rtol=0, atol=tol)
+        np.testing.assert_allclose(M @ B, Bxi, rtol=0, atol=tol)
+        np.testing.assert_allclose(c @ Minv, e1, rtol=0, atol=tol)
         np.testing.assert_array_equal(Bxi, c[::-1])
         np.testing.assert_array_equal(Dxi, a[::-1])
 
@@ -135,8 +135,9 @@ def test_n2_matches_example2(m0, T, r):
     obs = PrescribedTimeObserver([0.0, 0.0], [1.0, 0.0], T, m0, r, [0.0, 0.0])
     for t in ts:
         ref = example2_gains(t, T, m0, r)
-        np.testing.assert_allclose(observer_gains(t, 2, T, m0, r), ref, rtol=1e-13)
-        np.testing.assert_allclose(obs.gains(t), ref, rtol=1e-13)
+        # measured at most 4.4e-16 (round-off; Python floats, no libm)
+        np.testing.assert_allclose(observer_gains(t, 2, T, m0, r), ref, rtol=4e-15)
+        np.testing.assert_allclose(obs.gains(t), ref, rtol=4e-15)
 
 
 def test_gain_polynomials_n2_exact():
@@ -207,7 +208,8 @@ def test_corrected_paper_recursion_equals_closed_form(n):
         T = 2.5
         for t in np.linspace(0.0, 0.99 * T, 20):
             np.testing.assert_allclose(paper_recursion_gains(t, n, T, m0, r, True),
-                                       observer_gains(t, n, T, m0, r), rtol=1e-10)
+                                       observer_gains(t, n, T, m0, r),
+                                       rtol=1e-12)    # measured 1.2e-13 (the recursion cancels)
 
 
 @pytest.mark.parametrize("n", [2, 3, 4])
@@ -239,9 +241,10 @@ def test_literal_paper_recursion_differs_for_n_ge_3():
         lit = paper_recursion_gains(0.5, n, T, m0, r, False)
         ours = observer_gains(0.5, n, T, m0, r)
         if n == 2:
-            np.testing.assert_allclose(lit, ours, rtol=1e-13)
+            np.testing.assert_allclose(lit, ours, rtol=1e-15)     # measured: identical
         else:
-            assert not np.allclose(lit, ours, rtol=1e-6)
+            # not close at all: measured largest relative difference 9.6 (n = 3) to 1.7e4 (n = 5)
+            assert np.max(np.abs(lit - ours) / np.abs(ours)) > 1.0
         if n >= 4:
             g_lit = paper_recursion_gains(0.9, n, T, m0, r, False)
             g_ours = observer_gains(0.9, n, T, m0, r)
@@ -270,13 +273,15 @@ def test_frozen_rates_are_laguerre_zeros():
     for n in range(1, 7):
         for m0 in (1, 3, 6):
             x, _ = roots_genlaguerre(n, m0)
-            assert frozen_rate_factor(n, m0) == pytest.approx(x.max(), rel=1e-9)
+            # measured 1.2e-14 (np.roots against scipy's Laguerre zeros)
+            assert frozen_rate_factor(n, m0) == pytest.approx(x.max(), rel=1e-13)
             r = hurwitz_r(-np.ones(n))
             d = 1e6
             g = gain_polynomials(n, m0, r) @ d ** np.arange(n + 1)
             ev = np.sort(np.roots(np.r_[1.0, g]).real) / d
-            np.testing.assert_allclose(ev, np.sort(-x), atol=1e-5)
-    assert frozen_rate_factor(2, 3) == pytest.approx(5 + math.sqrt(5), rel=1e-12)
+            np.testing.assert_allclose(ev, np.sort(-x), atol=1e-5)   # measured 1.0e-6 = O(1/d)
+    # measured: identical; np.roots (LAPACK) may differ by a few ulp elsewhere
+    assert frozen_rate_factor(2, 3) == pytest.approx(5 + math.sqrt(5), rel=1e-14)
 
 
 def test_frozen_eigenvalues_hurwitz_before_T():
@@ -308,7 +313,7 @@ def test_error_reaches_zero_at_T(n):
     sol = solve_ivp(f, (0.0, tf), e0, method="Radau", rtol=1e-10, atol=1e-14, jac=jac,
                     dense_output=True)
     assert sol.success
-    assert np.linalg.norm(sol.y[:, -1]) < 1e-6 * np.linalg.norm(e0)
+    assert np.linalg.norm(sol.y[:, -1]) < 3e-7 * np.linalg.norm(e0)   # measured 4.0e-8 (n = 5)
     ts = np.linspace(0.0, tf, 400)
     E = sol.sol(ts)
     mu1 = T / (T - ts)
@@ -316,10 +321,10 @@ def test_error_reaches_zero_at_T(n):
     for i in range(n):
         scaled = np.abs(E[i]) * mu1 ** (p - i)
         assert np.all(np.isfinite(scaled))
-        assert scaled.max() < 1e3 * np.linalg.norm(e0)
+        assert scaled.max() < 500 * np.linalg.norm(e0)    # measured 1.8 (n = 2) to 79 (n = 5)
     # w = mu1^p e1 stays bounded by |e(0)| times a modest constant up to 0.999 T
     w = mu1**p * E[0]
-    assert np.abs(w).max() < 1e2 * np.linalg.norm(e0)
+    assert np.abs(w).max() < 10 * np.linalg.norm(e0)      # measured 1.34 (n = 4)
 
     # w obeys the Hurwitz ODE: it is a combination of exp(lambda_k t).
     # Tight tolerances; stop at 0.95 T so mu1^p does not amplify atol.
@@ -329,8 +334,9 @@ def test_error_reaches_zero_at_T(n):
     w2 = (T / (T - ts2)) ** p * sol2.sol(ts2)[0]
     basis = np.exp(np.outer(ts2, lam))
     coef, *_ = np.linalg.lstsq(basis, w2, rcond=None)
-    assert np.max(np.abs(basis @ coef - w2)) < 1e-9 * np.max(np.abs(w2))
-    assert abs(w2[0] - e0[0]) < 1e-12 * max(1.0, abs(e0[0]))
+    # measured at most 7.9e-13 relative (n = 5)
+    assert np.max(np.abs(basis @ coef - w2)) < 5e-12 * np.max(np.abs(w2))
+    assert abs(w2[0] - e0[0]) <= 1e-15 * abs(e0[0])       # measured: exact (mu1(0) = 1)
 
 
 # ---------------------------------------------------------------------------
@@ -437,7 +443,7 @@ def test_guard_extreme_parameters_finite():
             obs = PrescribedTimeObserver(np.zeros(n), np.eye(n)[0], T, m0, r, np.zeros(n))
             for t in (0.0, T * (1 - 1e-12), np.nextafter(T, 0.0), T, 2 * T):
                 g = obs.gains(t)
-                assert np.all(np.isfinite(g)) and np.max(np.abs(g)) <= 1e300
+                assert np.all(np.isfinite(g)) and np.max(np.abs(g)) <= 1e300   # GAIN_MAX, a cap
 
 
 def test_phase_switch_and_freeze():
@@ -454,13 +460,13 @@ def test_phase_switch_and_freeze():
         np.testing.assert_array_equal(obs.gains(t), frozen)
     for t in np.linspace(0.0, T - fb, 7):
         np.testing.assert_allclose(obs.gains(t), observer_gains(t, 2, T, 3, [1.0, 1.0]),
-                                   rtol=1e-15)
+                                   rtol=1e-15)      # measured: identical
     # no guard: phase switches at T; delta capped at MU1_MAX / T
     obs0 = make()
     assert obs0.phase(np.nextafter(T, 0.0)) == "prescribed_time"
     assert obs0.phase(T) == "after_T"
     d = obs0.delta_max
-    assert d == pytest.approx(1e12 / T)
+    assert d == 1e12 / T                  # MU1_MAX / T, exactly
     np.testing.assert_array_equal(obs0.gains(np.nextafter(T, 0.0)),
                                   obs0.gain_poly @ np.array([1.0, d, d * d]))
 
@@ -483,7 +489,8 @@ def test_rhs_matches_x_coordinates():
         lhs = obs.Minv @ obs.rhs(t, obs.M @ xhat, u, y)
         # x-coordinates: xhat' = A xhat + B u + Minv (Dxi + g) (y - c xhat)
         ref = A @ xhat + B * u + obs.Minv @ (obs.Dxi + obs.gains(t)) * (y - c @ xhat)
-        np.testing.assert_allclose(lhs, ref, rtol=1e-9, atol=1e-9)
+        # measured 8.7e-16 relative; the floor of round-off through LAPACK's M^-1
+        np.testing.assert_allclose(lhs, ref, rtol=1e-14, atol=0)
 
 
 def test_reset_and_properties():
@@ -523,16 +530,16 @@ def test_step_example2_sampled_1khz():
     errs, _ = run_example2(freeze_before=0.01)
     k_T = 4000
     assert errs[0] == 5.0
-    assert errs[k_T] < 1e-9          # measured 9.6e-14
-    assert errs[k_T - 100] < 1e-6    # t = 3.9: mu1 = 40, 40^-(m0+1) ~ 4e-7
-    assert np.max(errs[k_T:]) < 1e-9  # after T (constant gains): stays tiny
+    assert errs[k_T] < 1e-12          # measured 1.8e-13 (y is linear: only round-off)
+    assert errs[k_T - 100] < 5e-7     # measured 6.9e-8; t = 3.9: mu1^-(m0+1) = 40^-4 = 3.9e-7
+    assert np.max(errs[k_T:]) < 2e-12  # after T (constant gains): measured 3.0e-13
     assert np.all(np.isfinite(errs))
 
 
 def test_step_example2_open_loop_after_T_bounded():
     errs, _ = run_example2(freeze_before=0.01, after_T="open_loop")
-    assert errs[4000] < 1e-9
-    assert np.max(errs[4000:]) < 1e-9
+    assert errs[4000] < 1e-12           # measured 1.8e-13
+    assert np.max(errs[4000:]) < 2e-12  # measured 2.9e-13
 
 
 def test_step_deterministic():
@@ -561,16 +568,17 @@ def run_damped(fb, sb, hold, substeps=1, dt=1e-3, t_end=5.0):
 
 def test_step_guard_needed_for_sampled_data():
     """Without a guard the last samples before T amplify the interpolation
-    error of y (measured: 18.9 at T); freeze_before = 10 samples fixes it
-    (measured 2.5e-7 linear hold, 7.8e-4 zero hold)."""
+    error of y (measured: 2.6e18 at T); freeze_before = 10 samples fixes it
+    (measured 2.7e-6 linear hold, 5.1e-3 zero hold), and so does switch_before
+    = 10 samples (2.2e-6)."""
     k_T = 3999  # estimate at t = 4.0
     guarded = run_damped(0.01, 0.0, "linear")
-    assert guarded[k_T] < 1e-5
-    assert guarded[k_T:].max() < 1e-5
+    assert guarded[k_T] < 1e-5            # measured 2.7e-6
+    assert guarded[k_T:].max() < 1e-5     # measured 2.7e-6
     switched = run_damped(0.0, 0.01, "linear")
-    assert switched[k_T] < 1e-4
+    assert switched[k_T] < 1e-5           # measured 2.2e-6
     zoh = run_damped(0.01, 0.0, "zero")
-    assert zoh[k_T] < 1e-2
+    assert zoh[k_T] < 1e-2                # measured 5.1e-3
     naive = run_damped(0.0, 0.0, "linear")
     assert np.all(np.isfinite(naive))
-    assert naive[k_T] > 1e-2
+    assert naive[k_T] > 3e17              # measured 2.6e18
