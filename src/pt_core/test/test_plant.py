@@ -33,7 +33,7 @@ def test_rk4_exact_for_chain_up_to_order4(n, substeps, seed):
         u = float(rng.uniform(-3, 3))
         dt = float(rng.uniform(0.01, 2.0))
         np.testing.assert_allclose(plant.step(x0, u, 0.3, dt), _chain_exact(x0, u, dt),
-                                   rtol=1e-13, atol=1e-13)
+                                   rtol=1e-14, atol=1e-14)   # measured 1.8e-15, 1.1e-15
 
 
 def test_rk4_chain_order5_is_fourth_order(seed):
@@ -43,9 +43,9 @@ def test_rk4_chain_order5_is_fourth_order(seed):
     x0 = rng.uniform(-1, 1, 5)
     errs = [np.max(np.abs(plant.step(x0, 0.7, 0.0, dt) - _chain_exact(x0, 0.7, dt)))
             for dt in (0.2, 0.1, 0.05)]
-    assert errs[0] > 1e-10
+    assert errs[0] > 2e-7     # measured 1.9e-6: u dt^5 / 120 times RK4's constant, any x0
     r = np.array(errs[:-1]) / np.array(errs[1:])
-    np.testing.assert_allclose(r, 32.0, rtol=0.02)
+    np.testing.assert_allclose(r, 32.0, rtol=2e-7)   # measured 2.1e-8: exactly dt^5, round-off
 
 
 def _exact_linear(a, x0, u, dt, d=0.0):
@@ -69,15 +69,18 @@ def test_rk4_general_a_matches_expm_and_scipy(n, seed):
     dt = 1e-3
     plant = CanonicalPlant(a, substeps=4)
     x1 = plant.step(x0, u, 0.0, dt)
-    np.testing.assert_allclose(x1, _exact_linear(a, x0, u, dt), rtol=1e-13, atol=1e-15)
+    # measured 2.7e-16, 2.2e-16 (round-off: the RK4 error at h = 2.5e-4 is ~1e-18)
+    np.testing.assert_allclose(x1, _exact_linear(a, x0, u, dt), rtol=3e-15, atol=1e-15)
     # over a long horizon the sampled integration follows solve_ivp (DOP853)
     x = x0.copy()
     for k in range(1000):
         x = plant.step(x, u, k * dt, dt)
     sol = solve_ivp(lambda t, y: plant.rhs(t, y, u), (0, 1.0), x0, method="DOP853",
                     rtol=1e-12, atol=1e-14)
-    np.testing.assert_allclose(x, sol.y[:, -1], rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(x, _exact_linear(a, x0, u, 1.0), rtol=1e-10, atol=1e-12)
+    # measured 4.6e-13 relative, 1.0e-13 absolute (DOP853 at rtol 1e-12)
+    np.testing.assert_allclose(x, sol.y[:, -1], rtol=4e-12, atol=1e-12)
+    # measured 2.3e-14 relative, 1.6e-15 absolute (1000 RK4 steps)
+    np.testing.assert_allclose(x, _exact_linear(a, x0, u, 1.0), rtol=2e-13, atol=1e-14)
 
 
 def test_rk4_fourth_order_convergence_general_a(seed):
@@ -88,7 +91,7 @@ def test_rk4_fourth_order_convergence_general_a(seed):
     errs = [np.max(np.abs(CanonicalPlant(a, substeps=s).step(x0, 1.0, 0.0, 0.5) - exact))
             for s in (8, 16, 32)]
     r = np.array(errs[:-1]) / np.array(errs[1:])
-    assert np.all((r > 14.5) & (r < 17.5)), r
+    assert np.all((r > 14.5) & (r < 17.5)), r    # measured 17.2, 16.6 (2^4 = 16)
 
 
 def test_rhs_batch_and_disturbance_enters_last_equation(seed):
@@ -99,15 +102,18 @@ def test_rhs_batch_and_disturbance_enters_last_equation(seed):
     t = 0.7
     dx = plant.rhs(t, x, 0.2)
     F = 0.03 * x[0] + 0.01 * math.sin(x[1]) + 0.02 * math.sin(2 * t)
-    np.testing.assert_allclose(dx, [x[1], 0.5 * x[0] - 0.3 * x[1] + 0.2 + F], rtol=1e-15)
+    np.testing.assert_allclose(dx, [x[1], 0.5 * x[0] - 0.3 * x[1] + 0.2 + F],
+                               rtol=1e-15)                      # measured 2.8e-16
     X = rng.uniform(-1, 1, (2, 4))
     U = rng.uniform(-1, 1, 4)
     DX = plant.rhs(t, X, U)
     for j in range(4):
-        np.testing.assert_allclose(DX[:, j], plant.rhs(t, X[:, j], U[j]), rtol=1e-15)
+        np.testing.assert_allclose(DX[:, j], plant.rhs(t, X[:, j], U[j]),
+                                   rtol=1e-15)                  # measured: identical
     Xs = plant.step(X, U, t, 1e-3)
     for j in range(4):
-        np.testing.assert_allclose(Xs[:, j], plant.step(X[:, j], U[j], t, 1e-3), rtol=1e-14)
+        np.testing.assert_allclose(Xs[:, j], plant.step(X[:, j], U[j], t, 1e-3),
+                                   rtol=1e-15)                  # measured: identical
 
 
 def test_example3_disturbance_formula_and_bound(seed):
@@ -120,7 +126,7 @@ def test_example3_disturbance_formula_and_bound(seed):
         t = float(rng.uniform(0, 20))
         F = d(t, x)
         assert F == pytest.approx(0.03 * x[0] + 0.01 * np.sin(x[1]) + 0.02 * np.sin(2 * t),
-                                  rel=1e-15, abs=1e-18)
+                                  rel=1e-15, abs=1e-18)         # measured: identical
         assert abs(F) <= 0.03 * (abs(x[0]) + 1.0)
     with pytest.raises(ValueError, match="disturbance.type"):
         Disturbance("example3", n=1)
@@ -138,10 +144,11 @@ def test_sinusoids_deterministic_from_seed():
     assert np.all((d1.phases >= 0) & (d1.phases < 2 * np.pi))
     for t in (0.0, 0.3, 12.0):
         expect = sum(A * math.sin(w * t + p) for A, w, p in zip(amps, freqs, d1.phases))
+        # measured: identical; numpy's (SIMD) sin may differ from libm's by a few ulp
         assert d1(t, None) == pytest.approx(expect, rel=1e-14, abs=1e-16)
         assert d1(t, None) == d2(t, None)
     fixed = Disturbance("sinusoids", [0.2], [3.0], phases=[0.5])
-    assert fixed(1.0, None) == pytest.approx(0.2 * math.sin(3.5))
+    assert fixed(1.0, None) == pytest.approx(0.2 * math.sin(3.5), rel=1e-14)   # measured: same
     with pytest.raises(ValueError, match="disturbance.amplitudes"):
         Disturbance("sinusoids", [], [])
     with pytest.raises(ValueError, match="disturbance.frequencies"):
@@ -161,10 +168,10 @@ def test_gaussian_noise_deterministic_per_seed_and_sample():
     assert forward != [n3.at(k, 0.0) for k in ks]
     assert len(set(forward[:100])) == 100
     v = np.array(forward)
-    assert abs(v.mean()) < 4 * 0.5 / math.sqrt(v.size)
-    assert v.std() == pytest.approx(0.5, rel=0.08)
+    assert abs(v.mean()) < 4 * 0.5 / math.sqrt(v.size)    # 4 sigma: measured 0.0076 < 0.045
+    assert v.std() == pytest.approx(0.5, rel=0.08)        # measured 1.8 % (sigma: 1.6 %)
     unit = MeasurementNoise("gaussian", std=1.0, seed=7)
-    assert unit.at(5, 0.0) * 0.5 == pytest.approx(n1.at(5, 0.0), rel=1e-15)
+    assert unit.at(5, 0.0) * 0.5 == pytest.approx(n1.at(5, 0.0), rel=1e-15)   # measured: identical
     with pytest.raises(ValueError, match="gaussian"):
         n1.continuous(0.0)
     with pytest.raises(ValueError, match="noise.std"):
@@ -177,8 +184,9 @@ def test_sine_noise_and_output():
     noise = MeasurementNoise("sine", amplitude=0.001, frequency=3.0)
     plant = CanonicalPlant([0.0, 0.0], c=[1.0, 0.5], noise=noise)
     x = np.array([2.0, -1.0])
-    assert plant.output(x, 4, 0.25) == pytest.approx(2.0 - 0.5 + 0.001 * math.sin(0.75))
-    assert noise.continuous(0.25) == pytest.approx(0.001 * math.sin(0.75))
+    # measured: identical (numpy's sin against math.sin: a few ulp allowed)
+    assert plant.output(x, 4, 0.25) == pytest.approx(2.0 - 0.5 + 0.001 * math.sin(0.75), rel=1e-14)
+    assert noise.continuous(0.25) == pytest.approx(0.001 * math.sin(0.75), rel=1e-14)
     assert MeasurementNoise().at(3, 1.0) == 0.0
 
 
@@ -218,6 +226,7 @@ def test_one_state_fast_path_matches_the_numpy_batch_path(n, dist, seed):
             fast = plant.step(x0, u, t0, 1e-2)
             batch = plant.step(x0[:, None], u, t0, 1e-2)[:, 0]
             assert isinstance(fast, np.ndarray) and fast.shape == (n,)
+            # measured: identical here; math.sin and numpy's SIMD sin may differ by a few ulp
             np.testing.assert_allclose(fast, batch, rtol=1e-14, atol=1e-15)
 
 
@@ -252,7 +261,8 @@ class _Ramp(Disturbance):
 _AMPS, _FREQS, _PHASES = [0.8, 0.3], [3.0, 11.0], [0.4, 1.7]
 _TIME_VARYING = {
     "sinusoids": (lambda: Disturbance("sinusoids", _AMPS, _FREQS, _PHASES),
-                  lambda t: sum(A * math.sin(w * t + p) for A, w, p in zip(_AMPS, _FREQS, _PHASES))),
+                  lambda t: sum(A * math.sin(w * t + p)
+                                for A, w, p in zip(_AMPS, _FREQS, _PHASES))),
     "ramp": (lambda: _Ramp(1.3), lambda t: 1.3 * t),
 }
 _A_TV = np.array([-4.0, 1.0, -2.0])
