@@ -52,11 +52,13 @@ def test_linear_gains_match_symbolic_recursion(n, seed):
     rng = np.random.default_rng(seed + n)
     for kval in (0.5, float(rng.uniform(0.1, 5.0))):
         expect = [float(c.subs(ksym, kval)) for c in K]
-        np.testing.assert_allclose(ntv_linear_limit_gains(n, kval), expect, rtol=1e-13)
+        np.testing.assert_allclose(ntv_linear_limit_gains(n, kval), expect,
+                                   rtol=2.5e-15)      # measured 2.8e-16 (round-off)
     if n == 3:
         kv = 0.5
         np.testing.assert_allclose(ntv_linear_limit_gains(3, kv),
-                                   [kv ** 3 + 2 * kv, 3 * kv ** 2 + 2, 3 * kv], rtol=1e-15)
+                                   [kv ** 3 + 2 * kv, 3 * kv ** 2 + 2, 3 * kv],
+                                   rtol=1e-15)        # measured: identical
 
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
@@ -70,8 +72,9 @@ def test_linear_closed_loop_spectrum(n, seed):
     ev = np.linalg.eigvals(A)
     skew = np.linalg.eigvals(J - J.T)                  # purely imaginary
     # the eigenvalue -k has multiplicity n in real part: compare real and imaginary parts
-    np.testing.assert_allclose(ev.real, -k, atol=1e-5 * max(1.0, k))
-    np.testing.assert_allclose(np.sort(ev.imag), np.sort(skew.imag), atol=1e-5)
+    # measured 4.2e-14 max(1, k) and 6.1e-14 (LAPACK eigenvalues; other seeds up to 1.4e-13)
+    np.testing.assert_allclose(ev.real, -k, rtol=0, atol=5e-13 * max(1.0, k))
+    np.testing.assert_allclose(np.sort(ev.imag), np.sort(skew.imag), rtol=0, atol=5e-13)
 
 
 def test_ntv_r0_tends_to_linear_law(seed):
@@ -86,15 +89,15 @@ def test_ntv_r0_tends_to_linear_law(seed):
         law = NTVStateFeedback(3, [0, 0, 0], k, a, a, r=0)
         errs.append(max(abs(law.compute(0.0, tuple(x)).u - lin.compute(0.0, tuple(x)).u)
                         for x in X))
-    assert errs[-1] < 1e-7
+    assert errs[-1] < 8e-8      # measured 9.6e-9 (1.9e-9 to 3.2e-8 for other seeds)
     ratios = np.array(errs[:-1]) / np.array(errs[1:])
-    assert np.all((ratios > 80) & (ratios < 120)), ratios
+    assert np.all((ratios > 99.8) & (ratios < 100.2)), ratios   # measured 99.991, 99.9999
     # the law with b = a/2 is O(a) away instead (h = z + (b - a) z^2 / 2 + ...)
     e1 = max(abs(NTVStateFeedback(3, [0, 0, 0], k, 1e-3, 5e-4, r=0).compute(0.0, tuple(x)).u
                  - lin.compute(0.0, tuple(x)).u) for x in X)
     e2 = max(abs(NTVStateFeedback(3, [0, 0, 0], k, 1e-4, 5e-5, r=0).compute(0.0, tuple(x)).u
                  - lin.compute(0.0, tuple(x)).u) for x in X)
-    assert 8 < e1 / e2 < 12
+    assert 9.95 < e1 / e2 < 10.05       # measured 10.005
 
 
 def test_linear_state_feedback(seed):
@@ -103,9 +106,11 @@ def test_linear_state_feedback(seed):
     law = LinearStateFeedback(K, u_max=2.0)
     x = (0.1, -0.2, 0.3)
     out = law.compute(5.0, x)
-    assert out.u == pytest.approx(-(0.1 - 0.4 + 0.9)) and out.phase == PHASE_ASYMPTOTIC
+    # measured 1.9e-16
+    assert out.u == pytest.approx(-(0.1 - 0.4 + 0.9), rel=1e-15) and out.phase == PHASE_ASYMPTOTIC
     X = rng.normal(size=(3, 6))
-    np.testing.assert_allclose(law.compute_batch(0.0, X), np.clip(-(np.array(K) @ X), -2, 2))
+    np.testing.assert_allclose(law.compute_batch(0.0, X), np.clip(-(np.array(K) @ X), -2, 2),
+                               rtol=1e-15)            # measured: identical
     assert abs(law.compute(0.0, (10.0, 0.0, 0.0)).u) == 2.0
     with pytest.raises(ValueError, match="linear.gains"):
         LinearStateFeedback([])
@@ -143,12 +148,14 @@ def test_song_closed_loop_sliding_variable(n, seed):
         sm_, _ = _song_s(n, tp, gains, t - eps, x - eps * f)
         s0, mu0 = _song_s(n, tp, gains, t, x)
         ds = (sp_ - sm_) / (2 * eps)
-        assert ds == pytest.approx(-k * mu0 * s0, rel=1e-6, abs=1e-7 * mu0 * max(1.0, abs(s0)))
+        # measured 2.1e-10 relative (3.5e-10 for other seeds): the differences' round-off
+        assert ds == pytest.approx(-k * mu0 * s0, rel=2e-9, abs=2e-9 * mu0 * max(1.0, abs(s0)))
         up = printed.compute(t, tuple(x)).u
         fp = np.append(x[1:], up)
         dsp = (_song_s(n, tp, gains, t + eps, x + eps * fp)[0]
                - _song_s(n, tp, gains, t - eps, x - eps * fp)[0]) / (2 * eps)
-        assert abs(dsp + k * mu0 * s0) > 1e-3 * abs(k * mu0 * s0)
+        # measured at least 0.22 (0.15 for other seeds)
+        assert abs(dsp + k * mu0 * s0) > 0.03 * abs(k * mu0 * s0)
 
 
 def test_song_readings_and_stiffness():
@@ -159,7 +166,7 @@ def test_song_readings_and_stiffness():
     p = Song2017(3, tp, 1.0, [0.6, 0.6], reading="printed")
     assert c.exponent == -4 and p.exponent == 4
     uc, up = abs(c.compute(tp - 0.05, x).u), abs(p.compute(tp - 0.05, x).u)
-    assert up > 1e3 * uc
+    assert up > 2e7 * uc          # measured 1.4e8
     with pytest.raises(ValueError, match=r"song2017\.reading: must be one of"):
         Song2017(3, tp, 1.0, [0.6, 0.6], reading="other")
     with pytest.raises(ValueError, match=r"song2017\.gains: must have length 2"):
@@ -177,9 +184,10 @@ def test_song_phases_and_batch(seed):
     for t in (0.0, 4.0, 5.5, 6.195, 7.0):
         ub = law.compute_batch(t, X)
         us = [law.compute(t, tuple(X[:, j])).u for j in range(5)]
-        np.testing.assert_allclose(ub, us, rtol=1e-12, atol=1e-12)
+        # measured: identical; numpy's pow/exp against math's may differ by a few ulp
+        np.testing.assert_allclose(ub, us, rtol=1e-14, atol=1e-15)
     assert law.compute(5.0, (1, 0, 0)).phase == PHASE_PRESCRIBED
     assert law.compute(6.2, (1, 0, 0)).phase == PHASE_POST
     assert law.compute(6.2, (1, 0, 0)).u == 0.0       # no post-tp law in the paper
     # frozen: mu0 stops growing at tp - 1 s
-    assert law.compute(5.5, (1, 0, 0)).u == pytest.approx(law.compute(5.9, (1, 0, 0)).u)
+    assert law.compute(5.5, (1, 0, 0)).u == law.compute(5.9, (1, 0, 0)).u
