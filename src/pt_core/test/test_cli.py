@@ -27,21 +27,23 @@ def test_writes_trajectory_metrics_and_figures(tmp_path, example_path, capsys):
     assert lines[0] == "t,x1,x2,x3,u"
     data = np.loadtxt(lines[1:], delimiter=",")      # the rows below the header
     assert data.shape == (7001, 5)
-    np.testing.assert_allclose(data[:, 0], np.arange(7001) / 1000.0, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(data[0, 1:4], [-1.0, 0.0, 1.0])
+    np.testing.assert_allclose(data[:, 0], np.arange(7001) / 1000.0, rtol=0,
+                               atol=1e-15)                # measured: identical
+    np.testing.assert_array_equal(data[0, 1:4], [-1.0, 0.0, 1.0])
     m = json.loads((out / "metrics.json").read_text())
     assert METRIC_KEYS <= set(m)
     # the metrics are those of the written trajectory (recomputed independently)
     t, x, u = data[:, 0], data[:, 1:4], data[:, 4]
     pre = t < 6.0
     nx = np.linalg.norm(x, axis=1)
-    assert m["norm_x_at_tp"] == pytest.approx(nx[pre][-1], rel=1e-12, abs=1e-300)
-    assert m["norm_x_at_tp"] < 1e-6
+    # the metrics of the written trajectory: measured identical, int_u2 to 1.9e-16 (summation)
+    assert m["norm_x_at_tp"] == pytest.approx(nx[pre][-1], rel=1e-15, abs=1e-300)
+    assert m["norm_x_at_tp"] < 2e-13                       # measured 2.3e-14
     assert m["max_abs_u"] == pytest.approx(np.max(np.abs(u[pre])), rel=1e-15)
-    assert m["int_u2"] == pytest.approx(np.sum(u[pre] ** 2) * 1e-3, rel=1e-12)
+    assert m["int_u2"] == pytest.approx(np.sum(u[pre] ** 2) * 1e-3, rel=2e-15)
     above = np.nonzero(nx >= 1e-3)[0]
-    assert m["settle_time_1e-3"] == pytest.approx(t[above[-1] + 1])
-    assert m["final_norm_x"] == pytest.approx(nx[-1], rel=1e-12, abs=1e-300)
+    assert m["settle_time_1e-3"] == t[above[-1] + 1]
+    assert m["final_norm_x"] == pytest.approx(nx[-1], rel=1e-15, abs=1e-300)
     assert m["law"] == "ntv" and m["mode"] == "sampled" and m["rate_hz"] == 1000.0
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert {"states.png", "control.png", "norm.png"} <= set(pngs)

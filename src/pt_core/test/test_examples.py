@@ -51,19 +51,25 @@ def test_example1_ntv(example_path):
           f"(continuous {int_ref:.4f}), settle 1e-3 at {m['settle_time_1e-3']} (continuous "
           f"{settle_ref:.3f}), max ||x|| after tp = {nx[post].max():.3g}, "
           f"max |u| after tp = {np.abs(tr.u[post]).max():.3g}")
-    assert m["finite"] and m["norm_x_at_tp"] < 1e-6
-    assert m["max_abs_u"] == pytest.approx(u_ref, rel=5e-3)
-    assert m["int_u2"] == pytest.approx(int_ref, rel=5e-3)
-    assert m["settle_time_1e-3"] == pytest.approx(settle_ref, abs=0.01)
-    assert n_ref[-1] < 1e-12
+    assert m["finite"] and m["norm_x_at_tp"] < 2e-13                  # measured 2.3e-14
+    # sampled (1 kHz, zero-order hold) against continuous time
+    assert m["max_abs_u"] == pytest.approx(u_ref, rel=5e-3)           # measured 1.1e-3
+    assert m["int_u2"] == pytest.approx(int_ref, rel=5e-3)            # measured 1.7e-3
+    assert m["settle_time_1e-3"] == pytest.approx(settle_ref, abs=0.01)   # measured 0.0013
+    assert n_ref[-1] < 3e-14                                          # measured 3.9e-15
     # the post-tp (r = 0, Remark 3) law keeps the state at the origin
-    assert np.all(nx[post] < 1e-12) and np.all(np.abs(tr.u[post]) < 1e-11)
+    assert np.all(nx[post] < 1.5e-14)                                 # measured 1.6e-15
+    assert np.all(np.abs(tr.u[post]) < 4e-14)                         # measured 4.6e-15
     # convergence happens at tp, not long before
-    assert nx[np.argmin(np.abs(tr.t - 0.5 * tp))] > 1e-3
+    assert nx[np.argmin(np.abs(tr.t - 0.5 * tp))] > 6e-3              # measured 0.056
 
 
-@pytest.mark.parametrize("tp", [2.0, 4.0, 6.0])
-def test_example1_batch_convergence_independent_of_x0(tp, example_path, seed):
+@pytest.mark.parametrize("tp, bound", [
+    (2.0, 5e-7),        # measured 5.6e-8 (seeds 1, 2: 4.3e-8, 8.0e-8)
+    (4.0, 2e-10),       # measured 2.1e-11 (1.4e-11, 2.2e-11)
+    (6.0, 3e-11),       # measured 3.7e-12 (2.4e-12, 3.5e-12)
+])
+def test_example1_batch_convergence_independent_of_x0(tp, bound, example_path, seed):
     """64 initial conditions in [-3, 3]^3: all at the origin at the last sample before tp,
     none long before.  (Much larger x0 converge late: Lemma 1, see docs/lemma1_tradeoff.md.)"""
     cfg = _load(example_path, "example1_ntv")
@@ -76,9 +82,10 @@ def test_example1_batch_convergence_independent_of_x0(tp, example_path, seed):
     print(f"\nEx. 1 batch tp = {tp}: max ||x(tp-)|| = {nx[i_tp].max():.3g}, max |u| = "
           f"{np.abs(u).max():.3g}, max ||x|| after tp = {nx[t >= tp].max():.3g}")
     assert np.all(np.isfinite(x)) and np.all(np.isfinite(u))
-    assert np.all(nx[i_tp] < 1e-6)
-    assert np.all(nx[t >= tp] < 1e-6)
-    assert np.all(nx[i_half] > 1e-4 * np.linalg.norm(X0, axis=0))
+    assert np.all(nx[i_tp] < bound)
+    assert np.all(nx[t >= tp] < bound)              # measured below the value at tp
+    # measured at least 0.010 |x0| (seeds 1, 2: 0.0077, 0.0062)
+    assert np.all(nx[i_half] > 1e-3 * np.linalg.norm(X0, axis=0))
 
 
 def test_example1_guas(example_path):
@@ -97,10 +104,10 @@ def test_example1_guas(example_path):
     print(f"\nEx. 1 GUAS: ||x(6)|| = {nx[6000]:.3g}, ||x(30)|| = {nx[-1]:.3g}, log-slope "
           f"{slope:.4f} (k = {k}), max |u| = {np.abs(tr.u).max():.4f}, rel. deviation from "
           f"-Kx {dev:.2e}")
-    assert nx[6000] > 1e-2                      # no convergence at tp = 6
-    assert nx[-1] < 1e-5 and np.all(np.isfinite(tr.u))
-    assert slope == pytest.approx(-k, rel=0.05)
-    assert dev < 1e-3
+    assert nx[6000] > 1e-2                      # no convergence at tp = 6: measured 0.074
+    assert nx[-1] < 1e-6 and np.all(np.isfinite(tr.u))     # measured 1.6e-7
+    assert slope == pytest.approx(-k, rel=5e-3)            # measured 1.1e-3
+    assert dev < 5e-5                                      # measured 9.6e-6
 
 
 def test_song2017_baseline(example_path):
@@ -112,7 +119,8 @@ def test_song2017_baseline(example_path):
     m = compute_metrics(tr, tp)
     print(f"\nSong 2017 (1 kHz, freeze 1 s): ||x(tp-)|| = {m['norm_x_at_tp']:.3g}, max|u| = "
           f"{m['max_abs_u']:.4f}, final ||x|| = {m['final_norm_x']:.3g} (u = 0 after tp)")
-    assert m["finite"] and m["norm_x_at_tp"] < 1e-3 and m["max_abs_u"] < 2.0
+    assert m["finite"] and m["norm_x_at_tp"] < 3e-4       # measured 4.2e-5
+    assert m["max_abs_u"] < 2.0                             # measured 1.05
     raw = copy.deepcopy(cfg)
     raw.controller["guard.freeze_before"] = 0.0
     te = np.linspace(0.0, tp - 1e-3, 1500)
@@ -120,12 +128,12 @@ def test_song2017_baseline(example_path):
     n_ref = np.linalg.norm(ref.x, axis=1)
     print(f"Song 2017 continuous, no guard: ||x(tp - 1e-3)|| = {n_ref[-1]:.3g}, max|u| = "
           f"{np.abs(ref.u).max():.4f}")
-    assert n_ref[-1] < 1e-7 and np.abs(ref.u).max() < 2.0
+    assert n_ref[-1] < 2e-8 and np.abs(ref.u).max() < 2.0   # measured 2.5e-9, 1.05
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         bad = simulate_sampled(raw, duration=tp - 0.01)
         nb = np.linalg.norm(bad.x, axis=1)
-    assert not np.all(np.isfinite(nb)) or nb[-1] > 1e3
+    assert np.nanmax(nb) > 1e153 and not np.isfinite(nb[-1])   # measured 8.0e153, then overflow
 
 
 # --------------------------------------------------------------------------- Example 3
@@ -170,16 +178,19 @@ def test_example3_smc(tp, ex3_runs):
           f"{np.array2string(np.abs(u[~post]).max(axis=0), precision=3)}, after = "
           f"{np.abs(u[post]).max():.3g}")
     assert np.all(np.isfinite(x)) and np.all(np.isfinite(u))
-    assert np.all(nx[i_tp] < 1e-4)                     # at the origin at tp, for every x0
-    assert np.all(nx[int(np.argmin(np.abs(t - 0.5 * tp)))] > 1e-2)
+    # at the origin at tp, for every x0: measured 6.5e-5, 2.6e-5, 3.2e-5 (tp = 2, 3, 4)
+    assert np.all(nx[i_tp] < 1e-4)
+    # not long before: measured at least 0.50, 0.26, 0.12
+    assert np.all(nx[int(np.argmin(np.abs(t - 0.5 * tp)))] > 0.05)
     # kept there under the persistent disturbance: sampling-limited sliding band
-    assert np.abs(s_post).max() <= 1.05 * chatter
-    assert nx[post].max() <= 2.2 * chatter
+    assert np.abs(s_post).max() <= 1.05 * chatter    # measured at most 0.9998 chatter
+    assert nx[post].max() <= 2.2 * chatter           # measured at most 0.99 chatter
     # bounded control: before tp, and after tp |u| <= dbar + l1 |x2|
-    assert np.abs(u[~post]).max() < 10.0
-    assert np.all(np.abs(u[post]) <= _dbar(xp) + np.abs(xp[..., 1]) + 1e-12)
+    assert np.abs(u[~post]).max() < 10.0             # measured 4.5, 1.8, 0.95
+    # equality up to round-off: measured at most 5.2e-18 above
+    assert np.all(np.abs(u[post]) <= _dbar(xp) + np.abs(xp[..., 1]) + 5e-17)
     # and the disturbance really is persistent: u does not vanish after tp
-    assert np.abs(u[post]).max() > 0.02
+    assert np.abs(u[post]).max() > 0.02              # measured 0.030
 
 
 def test_example3_control_magnitude_trends(ex3_runs):
@@ -199,7 +210,7 @@ def test_example3_sliding_band_scales_with_sample_period(example_path):
     for rate in (1000.0, 2000.0):
         t, x, _ = simulate_batch(_at_rate(cfg, rate), np.array(X0_EX3).T, duration=3.0)
         res.append(np.linalg.norm(x[t >= 2.5], axis=1).max())
-    assert 1.8 < res[0] / res[1] < 2.2, res
+    assert 1.8 < res[0] / res[1] < 2.2, res          # measured 2.03
 
 
 def test_example3_single_run_matches_file(example_path):
@@ -207,4 +218,5 @@ def test_example3_single_run_matches_file(example_path):
     cfg = _load(example_path, "example3_smc_tp2")
     tr = simulate_sampled(cfg, duration=3.0)
     m = compute_metrics(tr, 2.0)
-    assert m["finite"] and m["norm_x_at_tp"] < 1e-4 and math.isfinite(m["max_abs_u"])
+    # measured 6.0e-6
+    assert m["finite"] and m["norm_x_at_tp"] < 5e-5 and math.isfinite(m["max_abs_u"])
