@@ -84,7 +84,8 @@ def test_h_matches_definition_to_round_off(x, ab):
     ref = h_mp(x, a, b)
     for val in (h_scalar(x, a, b)[0], float(h_and_dh(np.array([x]), a, b)[0][0]), h(x, a, b)):
         # relative error, except where h itself is below the float resolution of x
-        assert rel_err(val, ref) <= 1e-13 or abs(val - float(ref)) <= 1e-300
+        # (measured at most 9.9e-16)
+        assert rel_err(val, ref) <= 8e-15 or abs(val - float(ref)) <= 1e-300
 
 
 @settings(database=None, derandomize=True, max_examples=400, deadline=None)
@@ -100,8 +101,8 @@ def test_wide_range_finite_signed_and_bounded(x, ab):
         assert -1.0 / b <= v <= 1.0 / a
         assert d >= 0.0
     # scalar (math) and vectorised (numpy) code agree to the last bits
-    assert vv[0] == pytest.approx(val, rel=2e-15, abs=0.0)
-    assert dv[0] == pytest.approx(der, rel=4e-15, abs=1e-300)
+    assert vv[0] == pytest.approx(val, rel=2e-15, abs=0.0)        # measured 3.1e-16
+    assert dv[0] == pytest.approx(der, rel=2e-15, abs=1e-300)     # measured 2.2e-16
     assert np.sign(vv[1]) == np.sign(-x)
 
 
@@ -138,7 +139,7 @@ def test_property1_inequality_is_strict_for_b_below_a():
     closed = x * (b - a) * (np.exp((a + b) * x) + np.exp(-(a + b) * x) - 2) / (
         (a * np.exp(a * x) + b * np.exp(-b * x)) * (b * np.exp(b * x) + a * np.exp(-a * x)))
     assert np.all(F > 0)
-    np.testing.assert_allclose(F, closed, rtol=1e-12)
+    np.testing.assert_allclose(F, closed, rtol=3e-14)     # measured 3.7e-15
 
 
 @pytest.mark.parametrize("a,b", [(1e-6, 1e-6), (1e-3, 1e-6), (1.0, 1.0), (2.0, 0.5), (1e3, 1.0),
@@ -153,6 +154,7 @@ def test_property2_monotone_and_limits(a, b):
     moderate = np.abs(x[:-1]) * c < 5.0
     assert np.all(np.diff(v)[moderate] > 0.0)
     assert np.all(d >= 0.0) and np.all(d[np.abs(x) * c < 700] > 0.0)
+    # measured: identical
     assert h_scalar(math.inf, a, b)[0] == pytest.approx(1.0 / a, rel=1e-15)
     assert h_scalar(-math.inf, a, b)[0] == pytest.approx(-1.0 / b, rel=1e-15)
     assert h_scalar(1e300, a, b)[0] == pytest.approx(1.0 / a, rel=1e-15)
@@ -173,18 +175,20 @@ def test_property2_linear_limit():
         errs_aa.append(np.max(np.abs(h(x, s, s) - x)))
     r_ab = np.array(errs_ab[:-1]) / np.array(errs_ab[1:])
     r_aa = np.array(errs_aa[:-1]) / np.array(errs_aa[1:])
-    assert np.all((r_ab > 8.0) & (r_ab < 12.5)), r_ab
-    assert np.all((r_aa > 80.0) & (r_aa < 125.0)), r_aa
+    assert np.all((r_ab > 8.0) & (r_ab < 12.5)), r_ab     # measured 11.5, 10.4, 10.04
+    assert np.all((r_aa > 80.0) & (r_aa < 125.0)), r_aa   # measured 91.0, 99.9, 99.999
     # leading term: h - x = (b - a) x^2 / 2 + O(s^2)
     s = 1e-5
-    np.testing.assert_allclose(h(x, 2 * s, s) - x, -s * x ** 2 / 2, rtol=2e-3, atol=1e-12)
-    assert errs_ab[-1] < 2e-2 and errs_aa[-1] < 1e-5
+    np.testing.assert_allclose(h(x, 2 * s, s) - x, -s * x ** 2 / 2, rtol=2e-3,
+                               atol=1e-12)               # measured 5.0e-4 relative
+    assert errs_ab[-1] < 2e-2 and errs_aa[-1] < 1e-5     # measured 1.25e-2, 4.2e-6
 
 
 def test_tanh_special_case():
     """a = b = 1 gives the standard tanh (paper, below eq. 2)."""
     x = np.linspace(-30, 30, 601)
-    np.testing.assert_allclose(h(x, 1.0, 1.0), np.tanh(x), rtol=1e-14, atol=1e-16)
+    np.testing.assert_allclose(h(x, 1.0, 1.0), np.tanh(x), rtol=2e-15,
+                               atol=1e-16)               # measured 2.2e-16
 
 
 # --------------------------------------------------------------------------- derivative
@@ -200,7 +204,7 @@ def test_derivative_matches_mpmath(x, ab):
     d2 = float(h_and_dh(np.array([x]), a, b)[1][0])
     d3 = dh(x, a, b)
     for d in (d1, d2, d3):
-        assert rel_err(d, ref) <= 1e-12
+        assert rel_err(d, ref) <= 4e-13          # measured at most 4.8e-14
 
 
 @settings(database=None, derandomize=True, max_examples=200, deadline=None)
@@ -221,13 +225,15 @@ def test_derivative_riccati_identity(x, ab):
             assert abs(ric / dh_closed(xm, am, bm) - 1) < mp.mpf(10) ** (-DPS + 5)
     v, d = h_scalar(x, a, b)
     if cx < 20:
-        assert d == pytest.approx((1 - a * v) * (1 + b * v), rel=1e-7, abs=1e-300)
+        # the doubles' 1 - a h cancels up to e^-20: measured at most 3.7e-11
+        assert d == pytest.approx((1 - a * v) * (1 + b * v), rel=3e-10, abs=1e-300)
     with mp.workdps(DPS):
         exact = dh_closed(mp.mpf(x), mp.mpf(a), mp.mpf(b))
     if exact > mp.mpf("1e-290"):
-        assert rel_err(d, exact) <= 1e-12
+        assert rel_err(d, exact) <= 6e-13        # measured at most 7.3e-14
     else:
-        assert 0.0 <= d < 1e-280
+        # h' <= 1e-290 here, near or below the subnormal range (no relative accuracy left)
+        assert 0.0 <= d <= 2e-290                # measured at most 2.6e-306
 
 
 def test_derivative_closed_form_and_extremes():
@@ -235,7 +241,7 @@ def test_derivative_closed_form_and_extremes():
     a, b = 1.5, 0.25
     x = np.linspace(-40, 40, 161)
     closed = (a + b) ** 2 * np.exp((a - b) * x) / (a * np.exp(a * x) + b * np.exp(-b * x)) ** 2
-    np.testing.assert_allclose(dh(x, a, b), closed, rtol=1e-12)
+    np.testing.assert_allclose(dh(x, a, b), closed, rtol=5e-15)     # measured 5.7e-16
     assert dh(0.0, a, b) == 1.0
     for xx in (1e300, -1e300, 1e308, -1e308):
         assert dh(xx, a, b) == 0.0
