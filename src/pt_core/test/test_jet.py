@@ -27,7 +27,13 @@ from pt_core.jet import chain_function, chain_source
 from pt_core.ntv import NTVStateFeedback, ntv_auxiliary
 
 
-RTOL = 1e-10
+# Round-off of the double-precision recursion against the exact references, relative to
+# the largest entry of each vector; it depends on the random case, so each bound is within
+# 10x of the largest value measured over the suite's seed and seeds 1-8.
+#: against the sympy total derivatives (n <= 4): measured 5.9e-16, at most 4.6e-15
+RTOL_SYMPY = 2e-14
+#: against mpmath's nested differences (n <= 6): measured 1.4e-14, at most 1.4e-13
+RTOL_MPMATH = 5e-13
 
 
 def _random_case(rng, n, r, near_tp=False):
@@ -47,7 +53,7 @@ def _rel(u, v):
     return float(abs(mp.mpf(u) - v) / scale)
 
 
-def _assert_close(chain_out, ref_out, rtol=RTOL, what=""):
+def _assert_close(chain_out, ref_out, rtol, what=""):
     (z, phi, dphi), (zr, phir, dphir) = chain_out, ref_out
     # relative to the largest entry of each vector, so that a near-zero entry is not
     # judged by its own (cancelled) magnitude
@@ -134,7 +140,7 @@ def test_matches_sympy_total_derivatives(n, r, seed):
             ref = f([mp.mpf(v) for v in x], mp.mpf(t), mp.mpf(k), mp.mpf(a), mp.mpf(b),
                     mp.mpf(tp))
         out = chain_function(n, r).scalar(1.0 / (tp - t), tuple(x), k, a, b)
-        _assert_close(out, ref, what=(n, r, near))
+        _assert_close(out, ref, RTOL_SYMPY, what=(n, r, near))
 
 
 def test_sympy_reference_detects_a_wrong_recursion(seed):
@@ -148,8 +154,8 @@ def test_sympy_reference_detects_a_wrong_recursion(seed):
         _, _, dref = f([mp.mpf(v) for v in x], mp.mpf(t), mp.mpf(k), mp.mpf(a), mp.mpf(b),
                        mp.mpf(tp))
     wrong = dphi - k * mu * mu * h_scalar(x[0], a, b)[0]  # partial wrt x only
-    assert _rel(dphi, dref) < RTOL
-    assert _rel(wrong, dref) > 1e-3
+    assert _rel(dphi, dref) < 4e-15     # measured 3.6e-16, at most 4.4e-16 over seeds 1-8
+    assert _rel(wrong, dref) > 3e-3     # measured 0.23, at least 0.032 over seeds 1-8
 
 
 # --------------------------------------------------------------------------- mpmath
@@ -162,11 +168,11 @@ def test_matches_mpmath_nested_differences(n, r, mp_ref, seed):
         k, a, b, tp, t, x = _random_case(rng, n, r, near_tp=near)
         ref = mp_ref(n, r, k, a, b, tp).evaluate(t, x.tolist())
         out = chain_function(n, r).scalar(1.0 / (tp - t), tuple(x), k, a, b)
-        _assert_close(out, ref, what=(n, r, near))
+        _assert_close(out, ref, RTOL_MPMATH, what=(n, r, near))
         vout = chain_function(n, r).vector(1.0 / (tp - t), x.reshape(n, 1), k, a, b)
         _assert_close(tuple(tuple(float(np.asarray(v).ravel()[0]) for v in part)
                             for part in vout[:2]) + (float(np.asarray(vout[2]).ravel()[0]),),
-                      ref, what=("vector", n, r, near))
+                      ref, RTOL_MPMATH, what=("vector", n, r, near))
 
 
 def test_matches_mpmath_order8_equal_shape(mp_ref, seed):
@@ -176,7 +182,8 @@ def test_matches_mpmath_order8_equal_shape(mp_ref, seed):
     k, a, _, tp, t, x = _random_case(rng, n, r)
     ref = mp_ref(n, r, k, a, a, tp).evaluate(t, x.tolist())
     out = chain_function(n, r).scalar(1.0 / (tp - t), tuple(x), k, a, a)
-    _assert_close(out, ref, what="n=8")
+    # measured 4.1e-16, at most 6.2e-15 over seeds 1-8
+    _assert_close(out, ref, 3e-14, what="n=8")
 
 
 def test_order_one_and_example1_closed_forms(seed):
@@ -186,6 +193,8 @@ def test_order_one_and_example1_closed_forms(seed):
     mu = 1.0 / (tp - t)
     z, phi, dphi = chain_function(1, 1).scalar(mu, (x[0],), k, a, b)
     assert z == (x[0],) and dphi == 0.0
+    # the compiled chain against the hand-written formulas: measured identical (seeds 1-8:
+    # at most 1.3e-16)
     assert phi[0] == pytest.approx(k * mu * h_scalar(x[0], a, b)[0], rel=1e-15)
 
     z, phi, dphi = chain_function(3, 1).scalar(mu, tuple(x), k, a, b)
@@ -197,12 +206,12 @@ def test_order_one_and_example1_closed_forms(seed):
     phi2 = k * mu * h2 + x[0] + dphi1
     z3 = x[2] + phi2
     assert z[0] == x[0]
-    assert z[1] == pytest.approx(z2, rel=1e-14)
-    assert z[2] == pytest.approx(z3, rel=1e-13)
-    assert phi[0] == pytest.approx(phi1, rel=1e-14)
-    assert phi[1] == pytest.approx(phi2, rel=1e-13)
+    assert z[1] == pytest.approx(z2, rel=1e-15)
+    assert z[2] == pytest.approx(z3, rel=1e-15)
+    assert phi[0] == pytest.approx(phi1, rel=1e-15)
+    assert phi[1] == pytest.approx(phi2, rel=1e-15)
     # u_PT-GUAS = -z2 - phi2-dot - k mu h(z3) (Example 1) equals -phi_3
-    assert -phi[2] == pytest.approx(-z2 - dphi - k * mu * h_scalar(z3, a, b)[0], rel=1e-12)
+    assert -phi[2] == pytest.approx(-z2 - dphi - k * mu * h_scalar(z3, a, b)[0], rel=1e-15)
 
 
 # --------------------------------------------------------------------------- eq. (10)
@@ -241,8 +250,9 @@ def test_closed_loop_identity_eq10(n, r, mp_ref, seed):
     rhs = _skew(n) @ np.array([float(v) for v in z0]) - gain * np.array(
         [h_scalar(float(v), ha, hb)[0] for v in z0])
     scale = max(1.0, float(max(abs(v) for v in dz)))
-    # u is a double, so the identity holds to double round-off of u
-    np.testing.assert_allclose([float(v) for v in dz], rhs, rtol=0, atol=1e-10 * scale)
+    # u is a double, so the identity holds to double round-off of u: measured 1.2e-15 scale,
+    # at most 3.5e-14 scale over seeds 1-8
+    np.testing.assert_allclose([float(v) for v in dz], rhs, rtol=0, atol=2e-13 * scale)
 
 
 def test_closed_loop_identity_along_simulated_solution(make_cfg):
@@ -265,7 +275,8 @@ def test_closed_loop_identity_along_simulated_solution(make_cfg):
         mu = 1.0 / (tp - tr.t[i])
         rhs = _skew(n) @ Z[i] - k * mu * np.tanh(Z[i])
         scale = max(np.max(np.abs(rhs)), 1e-3)
-        np.testing.assert_allclose(dz, rhs, rtol=0, atol=2e-5 * scale + 1e-9)
+        # central differences (dt = 1e-4) of a Radau solution: measured at most 1.2e-8 scale
+        np.testing.assert_allclose(dz, rhs, rtol=0, atol=1e-7 * scale)
 
 
 # --------------------------------------------------------------------------- structure
@@ -279,14 +290,18 @@ def test_scalar_and_vector_agree(n, seed):
     for r in (0, 1):
         cf = chain_function(n, r)
         zv, pv, dv = cf.vector(mu, X, k, a, b)
+        # numpy's and math's exp, and the operations' order, differ: round-off amplified by
+        # the recursion's cancellations.  Measured 2.0e-15 (z, phi, dphi, relative to
+        # max(1, |value|)) at the suite's seed; over seeds 1-8 at most 5.0e-13 (z), 4.3e-12
+        # (phi), 4.0e-12 (dphi).
         for j in range(X.shape[1]):
             zs, ps, ds = cf.scalar(mu, tuple(X[:, j]), k, a, b)
-            np.testing.assert_allclose([np.asarray(v)[j] for v in zv], zs, rtol=1e-13, atol=1e-13)
-            np.testing.assert_allclose([np.asarray(v)[j] for v in pv], ps, rtol=1e-12,
-                                       atol=1e-12 * max(1.0, max(map(abs, ps))))
+            np.testing.assert_allclose([np.asarray(v)[j] for v in zv], zs, rtol=2e-12, atol=2e-12)
+            np.testing.assert_allclose([np.asarray(v)[j] for v in pv], ps, rtol=0,
+                                       atol=2e-11 * max(1.0, max(map(abs, ps))))
             if n > 1:
-                assert np.asarray(dv)[j] == pytest.approx(ds, rel=1e-11,
-                                                          abs=1e-12 * max(1.0, abs(ds)))
+                assert np.asarray(dv)[j] == pytest.approx(ds, rel=0,
+                                                          abs=2e-11 * max(1.0, abs(ds)))
 
 
 def test_order_ten_compiles_and_runs(seed):
