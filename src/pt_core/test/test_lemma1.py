@@ -56,16 +56,17 @@ def test_bound_holds_along_reference(n, x0, k, a, b, tp, make_cfg, lemma1):
     W0 = W[0]
     lhs = lemma1.g(W, a, b)
     rhs = lemma1.rhs(tr.t, W0, a, b, kp, tp)
-    # the reference resolves x to ~1e-13, hence W only to ~1e-10 of W0 late in the run
-    slack = 1e-10 * lemma1.g(W0, a, b)
-    assert np.all(lhs <= rhs * (1 + 1e-9) + slack), np.max(lhs / rhs)
-    # equivalently W(t) <= the inverse of the bound (second, independent evaluation)
+    # measured: lhs <= rhs at every point without any slack (equality at t = 0); the factor
+    # allows for round-off only
+    assert np.all(lhs <= rhs * (1 + 1e-15)), np.max(lhs / rhs)
+    # equivalently W(t) <= the inverse of the bound (second, independent evaluation; brentq
+    # at rtol 1e-14); measured: W <= Wb without slack
     Wb = lemma1.W_bound(tr.t[::25], W0, a, b, kp, tp)
-    assert np.all(W[::25] <= Wb * (1 + 1e-9) + 1e-10 * W0)
+    assert np.all(W[::25] <= Wb * (1 + 1e-13))
     # the bound is attained at t = 0 and is not vacuous later on
-    assert lhs[0] == pytest.approx(rhs[0], rel=1e-12)
+    assert lhs[0] == pytest.approx(rhs[0], rel=1e-15)       # measured: identical
     mid = np.argmin(np.abs(tr.t - 0.5 * tp))
-    assert lhs[mid] > 1e-6 * rhs[mid]
+    assert lhs[mid] > 7e-3 * rhs[mid]          # measured at least 0.067 (n = 4)
 
 
 def _order1_cfg(make_cfg, x0, k, a, b, tp):
@@ -86,12 +87,15 @@ def test_order_one_bound_is_exact(x0, make_cfg, lemma1):
     keep = W > 1e-9
     if x0 > 0:
         np.testing.assert_allclose(lemma1.g(W, a, b)[keep],
-                                   lemma1.rhs(tr.t, W0, a, b, k, tp)[keep], rtol=1e-7)
+                                   lemma1.rhs(tr.t, W0, a, b, k, tp)[keep],
+                                   rtol=8e-12)      # measured 8.1e-13 (Radau, rtol 1e-12)
     else:
         np.testing.assert_allclose(lemma1.g(W, b, a)[keep],
-                                   lemma1.rhs(tr.t, W0, b, a, k, tp)[keep], rtol=1e-7)
+                                   lemma1.rhs(tr.t, W0, b, a, k, tp)[keep],
+                                   rtol=6e-11)      # measured 6.5e-12
         ratio = lemma1.g(W, a, b)[keep] / lemma1.rhs(tr.t, W0, a, b, k, tp)[keep]
-        assert np.all(ratio[1:] < 1.0) and ratio[0] == pytest.approx(1.0)
+        # strict after t = 0 (measured at most 0.985), identical at t = 0
+        assert np.all(ratio[1:] < 1.0) and ratio[0] == pytest.approx(1.0, rel=1e-15)
 
 
 def test_predicted_time_moves_to_tp_exponentially(lemma1):
@@ -101,19 +105,21 @@ def test_predicted_time_moves_to_tp_exponentially(lemma1):
     kp = k / n
     W0s = np.array([10.0, 20.0, 40.0, 80.0])
     rest = np.array([lemma1.rest_to(eps, W0, a, b, kp, tp) for W0 in W0s])
+    # at the predicted time the inverted bound is eps (independent evaluation); t = tp - r
+    # carries a rounding error of up to ulp(tp) / 2, which moves W by ~(k'/a) ulp(tp) / r,
+    # so the agreement worsens as r -> 0.  Measured: 4.0e-13 (W0 = 10), 3.4e-11 (W0 = 20)
+    tol = {10.0: 4e-12, 20.0: 3e-10}
     for W0, r in zip(W0s, rest):
-        # at the predicted time the inverted bound is eps (independent evaluation); t = tp - r
-        # carries a rounding error ~1e-16 tp, which moves W by ~(k'/a) 1e-16 tp / r
         if r > 1e-8 * tp:
-            tol = 1e-9 + 4 * (kp / a) * 1e-16 * tp / r / eps
-            assert lemma1.W_bound([tp - r], W0, a, b, kp, tp)[0] == pytest.approx(eps, rel=tol)
+            assert lemma1.W_bound([tp - r], W0, a, b, kp, tp)[0] == pytest.approx(
+                eps, rel=tol[W0])
         else:  # the guarantee lies within float resolution of tp: useless in practice
             assert W0 >= 40
     assert np.all(np.diff(rest) < 0)
     slope = np.diff(np.log(rest)) / np.diff(W0s)
-    np.testing.assert_allclose(slope, -a / kp, rtol=1e-6)
+    np.testing.assert_allclose(slope, -a / kp, rtol=2e-9)       # measured 2.1e-10
     asym = tp * lemma1.g(eps, a, b) ** (1 / kp) * np.exp(-a * W0s / kp)
-    np.testing.assert_allclose(rest, asym, rtol=1e-6)
+    np.testing.assert_allclose(rest, asym, rtol=1e-8)           # measured 1.0e-9
 
 
 def test_order_one_convergence_time_measured(make_cfg, lemma1):
@@ -132,10 +138,12 @@ def test_order_one_convergence_time_measured(make_cfg, lemma1):
         i = int(np.nonzero(x <= eps)[0][0])
         # interpolate the crossing in log x
         t_c = np.interp(math.log(eps), [math.log(x[i]), math.log(x[i - 1])], [tr.t[i], tr.t[i - 1]])
-        assert t_c == pytest.approx(pred, abs=1e-3 * (tp - pred))
+        # n = 1: the bound is exact, so the crossing is the prediction (t_eval holds it):
+        # measured at most 1.4e-13 (tp - pred)
+        assert t_c == pytest.approx(pred, abs=1e-12 * (tp - pred))
         rest.append(tp - t_c)
     ratios = np.array(rest[1:]) / np.array(rest[:-1])
-    np.testing.assert_allclose(ratios, math.exp(-a * 4.0 / k), rtol=1e-2)
+    np.testing.assert_allclose(ratios, math.exp(-a * 4.0 / k), rtol=1.5e-3)   # measured 1.7e-4
 
 
 def test_example1_large_x0_converges_late(make_cfg, lemma1):
@@ -154,7 +162,7 @@ def test_example1_large_x0_converges_late(make_cfg, lemma1):
         n99.append(np.linalg.norm(tr.x[np.argmin(np.abs(tr.t - 0.99 * tp))]))
     assert np.all(np.diff(t_meas) > 0) and np.all(np.diff(t_pred) > 0)
     assert all(m <= p for m, p in zip(t_meas, t_pred))
-    assert n99[0] < 1e-6 < 1e-1 < n99[2]
+    assert n99[0] < 1e-7 and n99[2] > 0.2        # measured 1.4e-8, 1.65
     assert np.all(np.diff(n99) > 0)
     print("Ex. 1, a = b = 1, x0 x (1, 10, 30): W <= 1e-4 at", np.round(t_meas, 4),
           "Lemma 1 bound", np.round(t_pred, 4), "||x(0.99 tp)||", n99)
@@ -173,7 +181,9 @@ def test_bounded_h_does_not_bound_u():
         law = NTVStateFeedback(3, [0.0] * 3, k, a, a, tp=tp)
         for x3 in (1.0, -10.0, 100.0):
             u = law.compute(t, (0.0, 0.0, x3)).u
-            assert u == pytest.approx(-2 * km * x3 - km * h_scalar(x3, a, a)[0], rel=1e-13)
+            # measured: identical
+            assert u == pytest.approx(-2 * km * x3 - km * h_scalar(x3, a, a)[0], rel=1e-15)
             assert abs(u) >= 2 * km * abs(x3)
         u_x1.append(abs(law.compute(t, (100.0, 0.0, 0.0)).u))
+    # measured 193 (a = 0.01) down to 0.225 (a = 10)
     assert np.all(np.diff(u_x1) < 0) and u_x1[-1] < 1.0 < 100.0 < u_x1[0]
