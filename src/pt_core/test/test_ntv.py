@@ -54,6 +54,10 @@ def _x0(n, scale, rng):
 
 
 CASES = [(n, s) for n in range(2, 7) for s in (1e-3, 1.0, 1e2)]
+# ||x(0.99 tp)|| / max|x0| of the continuous reference, per n (any scale): 10x the largest
+# value measured over the suite's seed and seeds 1-3 (3.0e-10, 5.8e-12, 7.5e-13, 1.1e-13,
+# 6.4e-14 for n = 2..6); "< 1e-6", the claim of Theorem 1's test, holds with room to spare
+THM1_NX_END = {2: 3e-9, 3: 6e-11, 4: 8e-12, 5: 1e-12, 6: 6e-13}
 
 
 @pytest.mark.parametrize("n,scale", CASES)
@@ -70,12 +74,12 @@ def test_theorem1_prescribed_time_convergence(n, scale, make_cfg, lemma1, seed):
     tr = simulate_continuous(cfg, te[-1], t_eval=te)
     nx = np.linalg.norm(tr.x, axis=1)
     assert np.all(np.isfinite(tr.u))
-    assert nx[-1] < 1e-6, (n, scale, nx[-1])
+    assert nx[-1] < THM1_NX_END[n] * scale, (n, scale, nx[-1])
     # W = ||z|| / sqrt(n) never increases (dW/dt = -(k mu / nW) sum z_i h(z_i) <= 0)
     W = np.array([_W(n, t, x, k, a, b, TP) for t, x in zip(tr.t, tr.x)])
-    # (up to the reference's own accuracy: x is resolved to atol = 1e-13 only)
-    assert np.all(np.diff(W) <= 1e-9 * W[:-1] + 1e-9 * W0)
-    assert W[0] == pytest.approx(W0, rel=1e-12)
+    # up to round-off: measured increases of at most 8.5e-16 (W + W0), 3.3e-15 over seeds 1-3
+    assert np.all(np.diff(W) <= 2e-14 * (W[:-1] + W0))
+    assert W[0] == pytest.approx(W0, rel=1e-15)     # measured: identical
 
 
 @pytest.mark.parametrize("n,scale", [(n, 1.0) for n in range(2, 7)] + [(6, 1e2)])
@@ -86,7 +90,8 @@ def test_sampled_loop_converges_to_reference(n, scale, make_cfg, rate_variant, l
     4e-4 (n = 2) to 5e-3 (n = 6) at 1 kHz), so the loop is compared through Richardson
     extrapolation: err(1 kHz) ~ 2 err(2 kHz) ~ 4 err(4 kHz), and the extrapolated value
     (8 x_4k - 6 x_2k + x_1k) / 3, which removes the Ts and Ts^2 terms, agrees with the
-    reference to 1e-6 (relative to max ||x||, at least 1)."""
+    reference to 1e-6 (relative to max ||x||, at least 1); measured 5e-11 (n = 2) to 3e-8
+    (n = 6), bounded per n below."""
     rng = np.random.default_rng(seed + 17 * n + int(math.log10(scale) + 5))
     x0 = _x0(n, scale, rng)
     k = 2.0 * n + 2.0
@@ -107,11 +112,15 @@ def test_sampled_loop_converges_to_reference(n, scale, make_cfg, rate_variant, l
     er = np.max(np.abs((8 * x4 - 6 * x2 + x1) / 3 - ref.x)) / scale_x
     print(f"n={n} x0 scale {scale:g}: rel. err 1 kHz {e1:.2e}, 2 kHz {e2:.2e}, "
           f"4 kHz {e4:.2e}, Richardson {er:.2e}")
-    assert e1 < 1e-2
-    assert 1.8 < e1 / e2 < 2.2 and 1.8 < e2 / e4 < 2.2
-    assert er < 1e-6
-    # and the sampled loop itself has converged by 0.99 tp
-    assert np.linalg.norm(x1[-1]) < 1e-5 * max(1.0, scale)
+    assert e1 < 1e-2                                        # measured at most 5.3e-3
+    assert 1.97 < e1 / e2 < 2.03 and 1.97 < e2 / e4 < 2.03  # measured 1.998 to 2.003
+    # 10x the largest value over the suite's seed and seeds 1, 2:
+    # measured at most 5.3e-11, 3.1e-10, 3.9e-9, 1.3e-8, 4.0e-8 for n = 2..6
+    assert er < {2: 5e-10, 3: 3e-9, 4: 3e-8, 5: 1e-7, 6: 3e-7}[n]
+    # and the sampled loop itself has converged by 0.99 tp: measured at most 4.6e-10,
+    # 2.4e-12, 3.9e-12, 2.3e-12, 1.4e-11 (relative to max(1, scale)) for n = 2..6
+    final = {2: 5e-9, 3: 3e-11, 4: 3e-11, 5: 2e-11, 6: 1e-10}[n]
+    assert np.linalg.norm(x1[-1]) < final * max(1.0, scale)
 
 
 # --------------------------------------------------------------------------- law structure
@@ -125,8 +134,9 @@ def test_law_is_minus_ax_minus_phi_n(seed):
         x = rng.uniform(-1, 1, n)
         _, phi, _ = chain_function(n, 1).scalar(1.0 / (tp - t), tuple(x), k, ha, hb)
         out = law.compute(t, tuple(x))
-        assert out.phase == PHASE_PRESCRIBED and out.mu == pytest.approx(1.0 / (tp - t))
-        assert out.u == pytest.approx(-asys @ x - phi[-1], rel=1e-14)
+        # measured: identical
+        assert out.phase == PHASE_PRESCRIBED and out.mu == pytest.approx(1.0 / (tp - t), rel=1e-15)
+        assert out.u == pytest.approx(-asys @ x - phi[-1], rel=1e-15)
         assert out.u == out.u_raw and not out.saturated
 
 
@@ -141,7 +151,7 @@ def test_remark3_post_tp_law_and_k_post(seed):
         x = tuple(rng.uniform(-1, 1, n))
         out = law.compute(t, x)
         assert out.phase == PHASE_POST and out.mu == 0.0
-        assert out.u == pytest.approx(post.compute(t, x).u, rel=1e-15)
+        assert out.u == pytest.approx(post.compute(t, x).u, rel=1e-15)     # measured: identical
     assert post.compute(0.0, x).phase == PHASE_ASYMPTOTIC
 
 
@@ -154,10 +164,12 @@ def test_compute_batch_matches_compute(seed):
     for t in (0.0, 3.0, tp - 0.005, tp - 0.001, tp + 1.0):
         ub = law.compute_batch(t, X)
         us = [law.compute(t, tuple(X[:, j])).u for j in range(X.shape[1])]
-        np.testing.assert_allclose(ub, us, rtol=1e-12, atol=1e-12)
+        # numpy against math: measured 6.1e-16 relative (|u| up to 6e6 near tp)
+        np.testing.assert_allclose(ub, us, rtol=6e-15, atol=1e-15)
     gl = NTVStateFeedback(n, [0.0] * 3, 0.5, 0.01, 0.01, r=0)
     np.testing.assert_allclose(gl.compute_batch(1.0, X),
-                               [gl.compute(1.0, tuple(X[:, j])).u for j in range(9)], rtol=1e-12)
+                               [gl.compute(1.0, tuple(X[:, j])).u for j in range(9)],
+                               rtol=1e-14)      # measured: identical (numpy's exp: a few ulp)
 
 
 def test_actuator_limit():
@@ -165,7 +177,7 @@ def test_actuator_limit():
     free = NTVStateFeedback(3, [0, 0, 0], 6.0, 1.0, 1.0, tp=6.0)
     x = (-10.0, 5.0, 3.0)
     out, ref = law.compute(1.0, x), free.compute(1.0, x)
-    assert abs(ref.u) > 0.5
+    assert abs(ref.u) > 0.5         # the limit is active: measured 7.75
     assert out.u == math.copysign(0.5, ref.u) and out.u_raw == ref.u and out.saturated
     assert np.all(np.abs(law.compute_batch(1.0, np.array(x).reshape(3, 1) * [1, -1])) <= 0.5)
 
@@ -217,7 +229,7 @@ def test_guard_finite_everywhere(law_name, sb, fb, seed):
             ub = law.compute_batch(t, np.array(x).reshape(n, 1))
             assert np.all(np.isfinite(ub))
             if fb > 0 and out.phase == PHASE_PRESCRIBED:
-                assert out.mu <= 1.0 / fb * (1 + 1e-12)
+                assert out.mu <= 1.0 / fb                 # the cap itself, measured exact
             if fb == 0 and out.phase == PHASE_PRESCRIBED:
                 assert out.mu <= MU_HARD_CAP
 
@@ -236,20 +248,24 @@ def test_guard_switch_time_and_freeze(law_name, seed):
     assert law.compute(1.0, x).mu == pytest.approx(1.0 / (tp - 1.0), rel=1e-15)
     frozen = [law.compute(t, x) for t in (tp - fb, tp - fb / 2, tp - 0.005, ts - 1e-9)]
     for out in frozen:
-        assert out.mu == pytest.approx(1.0 / fb, rel=1e-12)
-    assert all(o.u == pytest.approx(frozen[0].u, rel=1e-9, abs=1e-12) for o in frozen)
+        assert out.mu == pytest.approx(1.0 / fb, rel=8e-15)     # measured 8.5e-16
+    # measured 5.2e-15 (song2017: |u| ~ 3e11 there)
+    assert all(o.u == pytest.approx(frozen[0].u, rel=5e-14, abs=1e-12) for o in frozen)
     before = law.compute(tp - 2 * fb, x)
-    assert before.mu == pytest.approx(1.0 / (2 * fb), rel=1e-12)
+    assert before.mu == pytest.approx(1.0 / (2 * fb), rel=8e-15)   # measured 8.5e-16
 
 
 def test_phase_schedule_rules():
     s = PhaseSchedule(6.0, 0.1, 0.05)
-    assert s.switch_time == pytest.approx(5.9) and s.mu_cap == pytest.approx(20.0)
-    assert s.mu(5.0) == pytest.approx(1.0) and s.mu(5.97) == pytest.approx(20.0)
+    # measured: identical
+    assert s.switch_time == pytest.approx(5.9, rel=1e-15)
+    assert s.mu_cap == pytest.approx(20.0, rel=1e-15)
+    assert s.mu(5.0) == pytest.approx(1.0, rel=1e-15)
+    assert s.mu(5.97) == pytest.approx(20.0, rel=1e-15)
     assert s.phase(5.89) == PHASE_PRESCRIBED and s.phase(5.9) == PHASE_POST
     s0 = PhaseSchedule(6.0)
     assert s0.mu_cap == MU_HARD_CAP and s0.mu(6.0) == MU_HARD_CAP and s0.mu(7.0) == MU_HARD_CAP
-    assert s0.mu(-1.0) == pytest.approx(1.0 / 7.0)
+    assert s0.mu(-1.0) == pytest.approx(1.0 / 7.0, rel=1e-15)     # measured: identical
     with pytest.raises(ValueError, match=r"guard\.switch_before: must be >= 0"):
         PhaseSchedule(6.0, -0.1, 0.0)
     with pytest.raises(ValueError, match=r"guard\.freeze_before: must be >= 0"):
