@@ -52,7 +52,7 @@ def test_sampled_loop_is_deterministic_with_noise(make_cfg):
 def test_duration_override_and_last_sample(make_cfg):
     cfg = make_cfg(2, [1.0, 0.0], {"law": "ntv", "tp": 1.0, "ntv.k": 4.0}, duration=5.0)
     tr = simulate_sampled(cfg, duration=0.05)
-    assert tr.t[-1] == pytest.approx(0.05) and tr.t.size == 51
+    assert tr.t[-1] == 0.05 and tr.t.size == 51
     assert last_sample_before(np.array([0.0, 0.5, 1.0, 1.5]), 1.0) == 1
     assert last_sample_before(np.array([2.0, 3.0]), 1.0) == 0
 
@@ -69,12 +69,16 @@ def test_batch_equals_single_runs(law, make_cfg, seed):
     cfg = make_cfg(3, X0[:, 0], law, rate_hz=500.0, duration=1.2, plant=plant)
     t, xb, ub = simulate_batch(cfg, X0, record_every=10)
     assert t.size == 61 and xb.shape == (61, 3, 4) and ub.shape == (61, 4)
-    np.testing.assert_allclose(t, np.arange(61) * 10 / 500.0)
+    np.testing.assert_allclose(t, np.arange(61) * 10 / 500.0, rtol=1e-15)  # measured: identical
     for j in range(4):
         c = make_cfg(3, X0[:, j], law, rate_hz=500.0, duration=1.2, plant=plant)
         tr = simulate_sampled(c)
-        np.testing.assert_allclose(xb[:, :, j], tr.x[::10], rtol=1e-10, atol=1e-12)
-        np.testing.assert_allclose(ub[:, j], tr.u[::10], rtol=1e-10, atol=1e-11)
+        # numpy batch against the plain-float paths, relative to the run's largest value:
+        # measured at most 8.9e-16 (x) and 4.6e-15 (u), ntv (other seeds: 1.1e-15, 2.6e-15)
+        np.testing.assert_allclose(xb[:, :, j], tr.x[::10], rtol=0,
+                                   atol=8e-15 * np.max(np.abs(tr.x)))
+        np.testing.assert_allclose(ub[:, j], tr.u[::10], rtol=0,
+                                   atol=4e-14 * np.max(np.abs(tr.u)))
 
 
 def test_batch_rejects_output_feedback(example_path):
@@ -89,13 +93,13 @@ def test_continuous_reference_samples_and_switch(make_cfg):
                                     "guard.switch_before": 0.1, "ntv.k_post": 2.0})
     te = np.linspace(0, 1.5, 16)
     tr = simulate_continuous(cfg, 1.5, t_eval=te)
-    np.testing.assert_allclose(tr.t, te)
+    np.testing.assert_array_equal(tr.t, te)
     assert np.all(tr.phase[tr.t < 0.9] == PHASE_PRESCRIBED)
     assert np.all(tr.phase[tr.t >= 0.9 + 1e-12] == PHASE_POST)
     # the r = 0 law after the switch: the state keeps decaying
     assert np.linalg.norm(tr.x[-1]) < np.linalg.norm(tr.x[9])
     dense = simulate_continuous(cfg, 0.5)
-    assert dense.t[0] == 0.0 and dense.t[-1] == pytest.approx(0.5)
+    assert dense.t[0] == 0.0 and dense.t[-1] == 0.5
     # the continuous u is the law at the solution
     law = build_controller(cfg.controller)
     for ti, xi, ui in zip(tr.t, tr.x, tr.u):
@@ -115,14 +119,15 @@ def test_metrics_definitions():
     u = np.array([-3.0, 2.0, 1.0, 0.5, 0.1, 0.1, 0.0, 0.0, 0.7, 9.0, -10.0])
     m = compute_metrics(_traj(t, x, u), tp=0.85)
     i_tp = 8                                     # last t < 0.85 is t = 0.8
-    assert m["norm_x_at_tp"] == pytest.approx(norm[i_tp])
-    assert m["t_last_sample_before_tp"] == pytest.approx(0.8)
+    assert m["norm_x_at_tp"] == norm[i_tp]
+    assert m["t_last_sample_before_tp"] == t[i_tp]
     assert m["max_abs_u"] == 3.0 and m["max_abs_u_all"] == 10.0
     # u_k held on [t_k, min(t_{k+1}, tp))
     hold = np.array([0.1] * 8 + [0.05])
-    assert m["int_u2"] == pytest.approx(float(np.sum(u[:9] ** 2 * hold)))
-    assert m["settle_time_1e-3"] == pytest.approx(0.6)    # below 1e-3 from t = 0.6 on
-    assert m["final_norm_x"] == pytest.approx(1e-7) and m["finite"] is True
+    # measured 1.9e-16 (summation order)
+    assert m["int_u2"] == pytest.approx(float(np.sum(u[:9] ** 2 * hold)), rel=2e-15)
+    assert m["settle_time_1e-3"] == t[6]                  # below 1e-3 from t = 0.6 on
+    assert m["final_norm_x"] == 1e-7 and m["finite"] is True
     assert m["samples"] == 11 and m["tp"] == 0.85
     never = compute_metrics(_traj(t, x[::-1], u), tp=None)
     assert never["settle_time_1e-3"] is None
@@ -140,7 +145,8 @@ def test_metrics_with_estimate():
     x = np.ones((5, 2))
     xhat = x - np.array([[1.0, 0], [0.5, 0], [0.1, 0], [0.01, 0], [0.0, 0]])
     m = compute_metrics(_traj(t, x, np.zeros(5), xhat), tp=1.0, T=0.6)
-    assert m["est_error_at_T"] == pytest.approx(0.1) and m["final_est_error"] == 0.0
+    # measured 2.8e-16: the norm of x - xhat, 1 - 0.9 in floats
+    assert m["est_error_at_T"] == pytest.approx(0.1, rel=3e-15) and m["final_est_error"] == 0.0
     assert m["T"] == 0.6
 
 
@@ -151,7 +157,8 @@ def test_metrics_of_a_real_run_agree_with_the_trajectory(make_cfg):
     nx = np.linalg.norm(tr.x, axis=1)
     pre = tr.t < 1.0
     assert m["norm_x_at_tp"] == nx[pre][-1] and m["max_abs_u"] == np.max(np.abs(tr.u[pre]))
-    assert m["int_u2"] == pytest.approx(np.sum(tr.u[pre] ** 2) * 1e-3, rel=1e-12)
+    # measured: identical (summation order may differ: 2e-15)
+    assert m["int_u2"] == pytest.approx(np.sum(tr.u[pre] ** 2) * 1e-3, rel=2e-15)
     assert math.isfinite(m["int_u2"]) and m["finite"]
 
 
