@@ -36,7 +36,8 @@ def test_surface_is_xn_plus_phi_n_minus_1(n, mp_ref, seed):
     for t in (0.0, 1.7, 2.9):
         x = rng.uniform(-2, 2, n)
         zr, _, _ = mp_ref(n, 1, k, a, b, tp).evaluate(t, x.tolist())
-        assert law.surface(t, tuple(x)) == pytest.approx(float(zr[-1]), rel=1e-11, abs=1e-12)
+        # measured 7.6e-16 relative (seeds 1-3: at most 8.8e-16)
+        assert law.surface(t, tuple(x)) == pytest.approx(float(zr[-1]), rel=8e-15, abs=1e-300)
 
 
 @pytest.mark.parametrize("n", [2, 3])
@@ -66,10 +67,12 @@ def test_sliding_dynamics_theorem3(n, mp_ref, seed):
         s = law.surface(t, tuple(x))
         mu = 1.0 / (tp - t)
         expect = -law.bound(x) * np.sign(s) - k * mu * h_scalar(s, a, b)[0] + F
-        assert ds == pytest.approx(expect, rel=1e-9, abs=1e-10 * max(1.0, abs(out.u)))
-        # Theorem 3's inequality D+|s| <= -k mu h(|s|), since dbar >= |F| here
+        # u is a double: measured 2.0e-16 max(1, |u|) (seeds 1-3: at most 2.9e-16)
+        assert ds == pytest.approx(expect, rel=0, abs=2e-15 * max(1.0, abs(out.u)))
+        # Theorem 3's inequality D+|s| <= -k mu h(|s|), since dbar >= |F| here: it holds
+        # by a margin of at least 0.039 (dbar - |F|), no slack needed
         assert abs(F) <= law.bound(x)
-        assert np.sign(s) * ds <= -k * mu * h_scalar(abs(s), a, b)[0] + 1e-12
+        assert np.sign(s) * ds <= -k * mu * h_scalar(abs(s), a, b)[0]
 
 
 def test_remark6_post_tp_law(seed):
@@ -86,11 +89,13 @@ def test_remark6_post_tp_law(seed):
         assert out.phase == PHASE_POST and out.mu == 0.0
         assert law.surface(t, tuple(x)) == pytest.approx(s, rel=1e-15)
         dbar = 0.05 + 0.1 * abs(x[0]) + 0.2 * abs(x[2])
-        assert law.bound(x) == pytest.approx(dbar)
-        assert out.u == pytest.approx(-dbar * np.sign(s) - l[0] * x[1] - l[1] * x[2], rel=1e-14)
+        assert law.bound(x) == pytest.approx(dbar, rel=1e-15)          # measured: identical
+        assert out.u == pytest.approx(-dbar * np.sign(s) - l[0] * x[1] - l[1] * x[2],
+                                      rel=1e-15)                        # measured: identical
         F = 0.04
         ds = (out.u + F) + l[0] * x[1] + l[1] * x[2]   # d/dt (x3 + l1 x1 + l2 x2)
-        assert ds == pytest.approx(-dbar * np.sign(s) + F, rel=1e-12)
+        # measured 8.9e-16 (the sum cancels to -dbar sign(s) + F)
+        assert ds == pytest.approx(-dbar * np.sign(s) + F, rel=8e-15)
 
 
 def test_boundary_layer_and_saturation(seed):
@@ -99,8 +104,8 @@ def test_boundary_layer_and_saturation(seed):
     # post-tp s = x2 + x1 = 0.02: sign -> 1, sat -> 0.2
     x = (0.01, 0.01)
     db = law.bound(x)
-    assert law.compute(3.0, x).u == pytest.approx(-db - 0.01)
-    assert law_bl.compute(3.0, x).u == pytest.approx(-db * 0.2 - 0.01)
+    assert law.compute(3.0, x).u == pytest.approx(-db - 0.01, rel=1e-15)        # identical
+    assert law_bl.compute(3.0, x).u == pytest.approx(-db * 0.2 - 0.01, rel=2e-15)  # 2.2e-16
     big = _law(2, 2.0, u_max=0.1)
     out = big.compute(0.5, (3.0, -1.0))
     assert abs(out.u) == 0.1 and abs(out.u_raw) > 0.1 and out.saturated
@@ -114,9 +119,10 @@ def test_compute_batch_matches_compute(seed):
         law = _law(3, 2.0, boundary_layer=bl, freeze_before=0.01, switch_before=0.001)
         X = rng.normal(size=(3, 8))
         for t in (0.0, 1.0, 1.995, 1.9995, 2.5):
+            # numpy against math: measured 2.5e-16 relative (|u| up to 2e6 near tp)
             np.testing.assert_allclose(law.compute_batch(t, X),
                                        [law.compute(t, tuple(X[:, j])).u for j in range(8)],
-                                       rtol=1e-12, atol=1e-13)
+                                       rtol=1e-14, atol=1e-15)
 
 
 def test_default_l_is_binomial_and_hurwitz():
@@ -125,6 +131,7 @@ def test_default_l_is_binomial_and_hurwitz():
     for n in range(2, 8):
         l = default_l_gains(n)
         roots = np.roots([1.0] + l[::-1])
+        # a root of multiplicity n - 1 <= 6: np.roots resolves it to ~eps^(1/6); measured 3.4e-3
         np.testing.assert_allclose(roots, -1.0, atol=1e-2)
         _law(n, 2.0, l=l)
 
