@@ -218,7 +218,8 @@ def test_low_gain_override_accepted():
 def test_guas_linear_law_derives_gains():
     cfg = ClosedLoopConfig.from_sections({"controller": {"law": "linear", "linear.k": 0.5}})
     law = build_controller(cfg.controller)
-    np.testing.assert_allclose(law.K, [0.5 ** 3 + 1.0, 3 * 0.25 + 2, 1.5])
+    np.testing.assert_allclose(law.K, [0.5 ** 3 + 1.0, 3 * 0.25 + 2, 1.5],
+                               rtol=1e-15)          # measured: identical
 
 
 def test_output_feedback_needs_T_le_tp():
