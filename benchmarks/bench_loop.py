@@ -29,89 +29,9 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
-
-ROOT = Path(__file__).resolve().parents[1]
-INSTALL = ROOT / "ros2_ws" / "install"
-CONFIG = ROOT / "src" / "pt_bringup" / "config"
-
-
-def _exe(pkg: str, exe: str) -> str:
-    return str(INSTALL / pkg / "lib" / pkg / exe)
-
-
-class World:
-    """A private ROS domain with processes and an in-process probe."""
-
-    def __init__(self, tmp: Path) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        self.tmp = tmp
-        from pt_ros_common.domain import reserve_domain
-        self.reservation = reserve_domain()
-        self.domain = self.reservation.domain
-        self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain),
-                        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_HOME=str(tmp / "ros"))
-        self.procs: list[subprocess.Popen] = []
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=self.domain)
-        self.node = rclpy.create_node("bench", context=self.ctx)
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
-
-    def start(self, cmd: list[str], name: str) -> subprocess.Popen:
-        p = subprocess.Popen(cmd, env=self.env, stdout=open(self.tmp / f"{name}.log", "w"),
-                             stderr=subprocess.STDOUT, start_new_session=True)
-        self.procs.append(p)
-        return p
-
-    def spin_for(self, seconds: float, cond=None) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end and not (cond and cond()):
-            self.ex.spin_once(timeout_sec=0.02)
-
-    def close(self) -> None:
-        import rclpy
-        for p in self.procs:
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-        for p in self.procs:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.ctx)
-        self.reservation.release()
-
-
-def _own_domain_env() -> tuple[object, dict]:
-    """A reserved domain and an environment on it (localhost discovery)."""
-    from pt_ros_common.domain import reserve_domain
-    res = reserve_domain()
-    return res, dict(os.environ, ROS_DOMAIN_ID=str(res.domain),
-                     ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-
-
-def _params(base: str, tmp: Path, name: str, common: dict, plant: dict) -> Path:
-    doc = yaml.safe_load((CONFIG / base).read_text())
-    doc["/**"]["ros__parameters"].update(common)
-    doc["plant"]["ros__parameters"].update(plant)
-    out = tmp / name
-    out.write_text(yaml.safe_dump(doc))
-    return out
-
-
-def _cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
-def _rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    return float("nan")
+from _ros_world import (ROOT, World, cpu_s, exe, own_domain_env, plant_diagnostics, report,
+                        rss_mb, write_params)
+from bench_soak import soak
 
 
 def pingpong(seconds: float, executor: str, reliability: str = "reliable") -> dict:
@@ -128,22 +48,6 @@ def pingpong(seconds: float, executor: str, reliability: str = "reliable") -> di
             w.close()
 
 
-def _plant_diagnostics(w: World) -> list:
-    """Subscribe to /diagnostics; the returned list fills with (stamp_s, {key: value}) of
-    the plant.  At 1 Hz this costs the loop nothing, unlike a per-step subscription."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    got: list = []
-
-    def on_diag(msg: DiagnosticArray) -> None:
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        for st in msg.status:
-            if st.name.endswith("/plant"):
-                got.append((stamp, {kv.key: kv.value for kv in st.values}))
-
-    w.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
-    return got
-
-
 def lockstep(example: str, observer: bool, seconds: float, executor: str,
              reliability: str = "reliable") -> dict:
     """Steps per second of the lockstep loop, from the plant's own /diagnostics (k and the
@@ -153,15 +57,15 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = _params(example, tmp, "p.yaml",
+            params = write_params(example, tmp, "p.yaml",
                              {"executor": executor, "qos.reliability": reliability},
                              {"duration": 1e6, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
-            nodes = {"controller": w.start([_exe("pt_controller", "controller_node"), *ros], "c")}
+            nodes = {"controller": w.start([exe("pt_controller", "controller_node"), *ros], "c")}
             if observer:
-                nodes["observer"] = w.start([_exe("pt_observer", "observer_node"), *ros], "o")
-            nodes["plant"] = w.start([_exe("pt_plant_sim", "plant_node"), *ros], "p")
-            diag = _plant_diagnostics(w)
+                nodes["observer"] = w.start([exe("pt_observer", "observer_node"), *ros], "o")
+            nodes["plant"] = w.start([exe("pt_plant_sim", "plant_node"), *ros], "p")
+            diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
             w.spin_for(30.0, cli.service_is_ready)
             w.spin_for(1.0)
@@ -170,7 +74,7 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
             w.spin_for(2.0)  # warm-up
             n0 = len(diag)
             w.spin_for(10.0, lambda: len(diag) > n0)
-            cpu0 = {n: _cpu_s(p.pid) for n, p in nodes.items()}
+            cpu0 = {n: cpu_s(p.pid) for n, p in nodes.items()}
             c0 = time.monotonic()
             (s0, d0) = diag[-1]
             w.spin_for(seconds)
@@ -179,8 +83,8 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
             (s1, d1) = diag[-1]
             el = time.monotonic() - c0
             res = {"steps_per_s": (int(d1["k"]) - int(d0["k"])) / (s1 - s0)}
-            res.update({f"cpu_{n}": (_cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
-            res.update({f"rss_mb_{n}": _rss_mb(p.pid) for n, p in nodes.items()})
+            res.update({f"cpu_{n}": (cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
+            res.update({f"rss_mb_{n}": rss_mb(p.pid) for n, p in nodes.items()})
             return res
         finally:
             w.close()
@@ -195,17 +99,17 @@ def realtime(rate: float, seconds: float, priority: int = 0) -> dict:
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = _params("example1_ntv.yaml", tmp, "p.yaml",
+            params = write_params("example1_ntv.yaml", tmp, "p.yaml",
                              {"lockstep": False, "rate_hz": rate, "sched_priority": priority},
                              {"duration": 0.0, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
-            nodes = {"controller": w.start([_exe("pt_controller", "controller_node"), *ros], "c"),
-                     "plant": w.start([_exe("pt_plant_sim", "plant_node"), *ros], "p")}
-            diag = _plant_diagnostics(w)
+            nodes = {"controller": w.start([exe("pt_controller", "controller_node"), *ros], "c"),
+                     "plant": w.start([exe("pt_plant_sim", "plant_node"), *ros], "p")}
+            diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
             w.spin_for(30.0, cli.service_is_ready)
             w.spin_for(1.0)
-            cpu0 = {n: _cpu_s(p.pid) for n, p in nodes.items()}
+            cpu0 = {n: cpu_s(p.pid) for n, p in nodes.items()}
             fut = cli.call_async(Trigger.Request())
             w.spin_for(30.0, fut.done)
             t0 = time.monotonic()
@@ -214,7 +118,7 @@ def realtime(rate: float, seconds: float, priority: int = 0) -> dict:
             last = diag[-1][1] if diag else {}
             res = {k.removeprefix("timer."): float(v) for k, v in last.items()
                    if k.startswith(("timer.", "latency."))}
-            res.update({f"cpu_{n}": (_cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
+            res.update({f"cpu_{n}": (cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
             if res.get("ticks"):
                 res["missed_fraction"] = res["missed_periods"] / res["ticks"]
             return res
@@ -230,7 +134,7 @@ def recorder(rate: float, seconds: float) -> dict:
         w = World(tmp)
         try:
             bag = tmp / "bag"
-            rec = w.start([_exe("pt_bringup", "record_node"), "--out", str(bag),
+            rec = w.start([exe("pt_bringup", "record_node"), "--out", str(bag),
                            "--topics", "state", "control"], "rec")
             rss0 = None
             time.sleep(1.0)
@@ -239,7 +143,7 @@ def recorder(rate: float, seconds: float) -> dict:
                  "--topic", "state:3", "--topic", "control:1", "--rate", str(rate),
                  "--count", str(count), "--wait-subs", "1"],
                 env=w.env, capture_output=True, text=True, timeout=seconds * 4 + 60)
-            rss0 = _rss_mb(rec.pid)
+            rss0 = rss_mb(rec.pid)
             time.sleep(1.0)
             os.killpg(rec.pid, signal.SIGINT)
             rec.wait(30)
@@ -258,7 +162,7 @@ def bare_timer(rate: float, seconds: float, priority: int = 0) -> dict:
     """The same timer statistics for a bare rclpy node whose timer does nothing."""
     cmd = [sys.executable, str(ROOT / "benchmarks/_bare_timer.py"), "--rate", str(rate),
            "--seconds", str(seconds), "--priority", str(priority)]
-    res, env = _own_domain_env()
+    res, env = own_domain_env()
     with res:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 60,
                              check=True, env=env)
@@ -268,26 +172,17 @@ def bare_timer(rate: float, seconds: float, priority: int = 0) -> dict:
 def bare_node_rss() -> float:
     code = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('bare'); "
             "import sys; print('ready', flush=True); time.sleep(30)")
-    res, env = _own_domain_env()
+    res, env = own_domain_env()
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
                          start_new_session=True, env=env)
     try:
         p.stdout.readline()
         time.sleep(1.0)
-        return _rss_mb(p.pid)
+        return rss_mb(p.pid)
     finally:
         os.killpg(p.pid, signal.SIGKILL)
         p.wait()
         res.release()
-
-
-def report(out: dict, as_json: bool) -> None:
-    """Print the figures: one JSON object, or one ``key: value`` line each."""
-    if as_json:
-        print(json.dumps(out, indent=2))
-    else:
-        for k, v in out.items():
-            print(f"{k}: {v}")
 
 
 def main(argv=None) -> int:
@@ -327,7 +222,6 @@ def main(argv=None) -> int:
         out[f"recorder_{int(rate)}hz_x2_topics"] = recorder(rate, 2.0 if a.quick else 5.0)
     out["bare_rclpy_node_rss_mb"] = bare_node_rss()
     if not a.quick:
-        from bench_soak import soak
         out["soak_120s"] = soak(120.0)
     report(out, a.json)
     return 0

@@ -28,9 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_loop import (ROOT, World, _exe, _params, _plant_diagnostics,  # noqa: E402
-                        _rss_mb, report)
+from _ros_world import ROOT, World, exe, plant_diagnostics, report, rss_mb, write_params
 
 WARMUP_S = 20.0
 BARE_NODE = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('bare'); "
@@ -43,17 +41,17 @@ def soak(seconds: float, rate: float = 1000.0, every: float = 5.0) -> dict:
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = _params("example1_ntv.yaml", tmp, "p.yaml",
+            params = write_params("example1_ntv.yaml", tmp, "p.yaml",
                              {"lockstep": False, "rate_hz": rate},
                              {"duration": 0.0, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
-            procs = {"controller": w.start([_exe("pt_controller", "controller_node"), *ros], "c"),
-                     "plant": w.start([_exe("pt_plant_sim", "plant_node"), *ros], "p"),
-                     "recorder": w.start([_exe("pt_bringup", "record_node"), "--out",
+            procs = {"controller": w.start([exe("pt_controller", "controller_node"), *ros], "c"),
+                     "plant": w.start([exe("pt_plant_sim", "plant_node"), *ros], "p"),
+                     "recorder": w.start([exe("pt_bringup", "record_node"), "--out",
                                           str(tmp / "bag"), "--topics", "state", "control"],
                                          "rec"),
                      "bare": w.start([sys.executable, "-c", BARE_NODE], "bare")}
-            diag = _plant_diagnostics(w)
+            diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
             w.spin_for(30.0, cli.service_is_ready)
             w.spin_for(2.0)   # let the recorder discover the topics
@@ -66,7 +64,7 @@ def soak(seconds: float, rate: float = 1000.0, every: float = 5.0) -> dict:
                 w.spin_for(every)
                 times.append(time.monotonic() - t0)
                 for n, p in procs.items():
-                    series[n].append(_rss_mb(p.pid))
+                    series[n].append(rss_mb(p.pid))
             k_end = int(diag[-1][1]["k"]) if diag else None
             for n in ("plant", "controller"):   # stop the producers, then the recorder drains
                 os.killpg(procs[n].pid, signal.SIGINT)
