@@ -1,14 +1,14 @@
 """Run every benchmark and print one table, or one JSON object with ``--json``.
 
-    python benchmarks/run.py            # full (make bench), under ten minutes
+    python benchmarks/run.py            # full (make bench)
     python benchmarks/run.py --quick --json
 
 Benchmarks are not tests: they measure on a shared, noisy machine and report
-ratios measured in the same run (see docs/BENCHMARKS.md).  The table has one
-row per headline figure: its value, the reference measured in the same run,
-their ratio, and the target of issue 6 where there is one.  The JSON object
-holds every figure of both scripts (``laws``, ``loop``) and the same rows
-(``summary``).
+ratios measured in the same run (see docs/BENCHMARKS.md, which also says how
+long each command takes).  The table has one row per headline figure: its
+value, the reference measured in the same run, their ratio, and the target of
+issue 6 where there is one.  The JSON object holds every figure of both
+scripts (``laws``, ``loop``) and the same rows (``summary``).
 """
 
 from __future__ import annotations
@@ -23,15 +23,28 @@ HERE = Path(__file__).resolve().parent
 
 
 def _run(script: str, quick: bool) -> dict:
+    """The JSON object printed by ``script --json`` (a path in ``benchmarks/``, or absolute).
+
+    Raises
+    ------
+    SystemExit
+        If the script exits non-zero (e.g. ``bench_laws.py`` when its sympy reference and
+        pt_core disagree): no table is printed from a failed benchmark.
+    """
     cmd = [sys.executable, str(HERE / script), "--json"] + (["--quick"] if quick else [])
-    out = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise SystemExit(f"run.py: {script} exited with status {out.returncode}:\n"
+                         f"{out.stderr[-2000:]}")
     text = out.stdout
     return json.loads(text[text.index("{"):])
 
 
 def _row(figure: str, value: float, unit: str, reference: str = "", ref_value=None,
-         target: str = "", met=None) -> dict:
-    ratio = value / ref_value if ref_value else None
+         target: str = "", met=None, ratio=None) -> dict:
+    """One row of the table; ``ratio`` defaults to ``value / ref_value``."""
+    if ratio is None and ref_value:
+        ratio = value / ref_value
     return {"figure": figure, "value": value, "unit": unit, "reference": reference,
             "reference_value": ref_value, "ratio": ratio, "target": target, "met": met}
 
@@ -45,8 +58,9 @@ def summary_rows(result: dict) -> list[dict]:
         law = laws["laws"].get(str(n))
         if law is None:
             continue
-        us = law["ntv"]["us"]
         ref = sympy.get(n)
+        # the figure shown: timed interleaved with the sympy reference where there is one
+        us = ref["ours_us"] if ref else law["ntv"]["us"]
         target, met = "", None
         if n == 3:
             target, met = "<= 5 us", us <= 5.0
@@ -54,9 +68,11 @@ def summary_rows(result: dict) -> list[dict]:
             target, met = "< 300 us", us < 300.0
         if ref:
             target += (", " if target else "") + "ratio < 1"
+            # judged, and shown, on the median of the per-round ratios (paired_ratio)
             met = (met is not False) and ref["ratio"] < 1.0
-            rows.append(_row(f"NTV law n={n} (interleaved)", ref["ours_us"], "us",
-                             "sympy phi_n, lambdified", ref["sympy_us"], target, met))
+            rows.append(_row(f"NTV law n={n} (interleaved)", us, "us",
+                             "sympy phi_n, lambdified", ref["sympy_us"], target, met,
+                             ratio=ref["ratio"]))
         else:
             rows.append(_row(f"NTV law n={n}", us, "us", target=target, met=met))
         rows.append(_row(f"SMC law n={n}", law["smc"]["us"], "us"))

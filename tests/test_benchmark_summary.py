@@ -1,41 +1,145 @@
-"""benchmarks/run.py's summary table, computed from the stored run of record."""
+"""benchmarks/run.py's summary table from synthetic figures: ratios, targets, met/MISSED.
+
+The figures are made up here (a benchmark run is too slow for a test, and a stored run
+would only be re-read), each chosen on one side of a target, so that every status of the
+table is computed, not copied: a target judged on the wrong figure, a comparison with the
+wrong sense or a ratio of the wrong pair fails here.  Also: a benchmark script that exits
+non-zero (bench_laws.py does when its sympy reference disagrees with pt_core) stops
+run.py with that status instead of a table.
+"""
 
 from __future__ import annotations
 
-import json
+import copy
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
-RECORD = ROOT / "docs" / "benchmarks" / "run_of_record.json"
+sys.path.insert(0, str(ROOT / "benchmarks"))
+try:
+    import run
+finally:
+    sys.path.pop(0)
 
 
-def _rows() -> dict:
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import run
-    finally:
-        sys.path.pop(0)
-    record = json.loads(RECORD.read_text())
-    rows = run.summary_rows(record)
-    assert rows == record["summary"], "run_of_record.json's summary is stale: recompute it"
-    return {r["figure"]: r for r in rows}, record
+def _law(ntv_us: float) -> dict:
+    return {"ntv": {"us": ntv_us}, "smc": {"us": 2.0 * ntv_us},
+            "observer": {"us": 10.0 + ntv_us}, "setup_ntv_cold": {"s": 0.005}}
 
 
-def test_summary_ratios_are_the_figures_of_the_same_run():
-    rows, record = _rows()
-    loop = record["loop"]
+def _realtime(p99_ms: float, missed_fraction: float) -> dict:
+    return {"jitter_p99_ms": p99_ms, "missed_fraction": missed_fraction,
+            "latency.p50_ms": 1.0, "latency.p99_ms": 1.5}
+
+
+def _soak(slope: float) -> dict:
+    return {"growth_mb": 0.01, "slope_mb_per_10min": slope}
+
+
+#: Every target met; the tests below move one figure across its target at a time.
+MET = {
+    "laws": {
+        "laws": {str(n): _law(float(n)) for n in (2, 3, 5, 8, 10)},
+        "sympy": [{"n": 2, "ours_us": 1.0, "sympy_us": 2.0, "ratio": 0.55},
+                  {"n": 3, "ours_us": 2.0, "sympy_us": 20.0, "ratio": 0.09}],
+        "growth": {"ntv": 2.0},
+        "batch": {"n_traj": 100, "batch_traj_steps_per_s": 5e6, "single_traj_steps_per_s": 5e4},
+    },
+    "loop": {
+        "pingpong_events": {"round_trips_per_s": 4000.0},
+        "pingpong_single_threaded": {"round_trips_per_s": 3000.0},
+        "lockstep_ex1_events": {"steps_per_s": 2400.0},
+        "lockstep_ex2_events": {"steps_per_s": 1200.0, "rss_mb_plant": 70.0,
+                                "rss_mb_controller": 75.0, "rss_mb_observer": 90.0},
+        "lockstep_ex1_single_threaded": {"steps_per_s": 2000.0},
+        "lockstep_ex2_single_threaded": {"steps_per_s": 1000.0},
+        "pingpong_events_best_effort": {"round_trips_per_s": 4100.0},
+        "lockstep_ex1_events_best_effort": {"steps_per_s": 2500.0},
+        "realtime_500hz": _realtime(0.5, 0.01),
+        "bare_timer_500hz": _realtime(0.2, 0.001),
+        "realtime_1000hz": _realtime(0.29, 0.0049),
+        "bare_timer_1000hz": _realtime(0.2, 0.004),
+        "recorder_1000hz_x2_topics": {"lost": 0},
+        "bare_rclpy_node_rss_mb": 60.0,
+        "soak_120s": {"plant": _soak(4.9), "controller": _soak(0.0), "recorder": _soak(-1.0),
+                      "state_samples_lost": 0},
+    },
+}
+
+
+def _rows(result: dict) -> dict:
+    return {r["figure"]: r for r in run.summary_rows(result)}
+
+
+def _with(path: str, value) -> dict:
+    """A copy of MET with the entry at ``path`` ("loop/lockstep_ex1_events/steps_per_s")
+    set to ``value``."""
+    result = copy.deepcopy(MET)
+    *keys, last = path.split("/")
+    d = result
+    for k in keys:
+        d = d[int(k)] if isinstance(d, list) else d[k]
+    d[int(last) if isinstance(d, list) else last] = value
+    return result
+
+
+def test_every_target_met_and_every_ratio_from_its_own_pair():
+    rows = _rows(MET)
+    targeted = {f: r for f, r in rows.items() if r["target"]}
+    assert len(targeted) == 16
+    assert all(r["met"] is True for r in targeted.values()), targeted
+    assert all(r["met"] is None for r in rows.values() if not r["target"])
     lock = rows["lockstep Example 1, events"]
-    assert lock["value"] == loop["lockstep_ex1_events"]["steps_per_s"]
-    assert lock["reference_value"] == loop["pingpong_events"]["round_trips_per_s"]
-    assert abs(lock["ratio"] - lock["value"] / lock["reference_value"]) < 1e-12
-    assert lock["met"] == (lock["ratio"] >= 0.6)
-    rt = rows["realtime_1000hz jitter p99"]
-    assert rt["reference_value"] == loop["bare_timer_1000hz"]["jitter_p99_ms"]
-    assert rt["met"] == (rt["value"] < 0.3)
+    assert (lock["value"], lock["reference_value"]) == (2400.0, 4000.0)
+    assert lock["ratio"] == pytest.approx(0.6, rel=1e-15)
+    single = rows["lockstep Example 2, single_threaded"]        # its own executor's ping-pong
+    assert single["ratio"] == pytest.approx(1000.0 / 3000.0, rel=1e-15)
+    rss = rows["RSS observer after start-up"]
+    assert rss["ratio"] == pytest.approx(1.5, rel=1e-15) and rss["met"] is True  # <= 1.5
+    # the sympy rows show the paired median ratio they are judged on, not ours / sympy
+    n2 = rows["NTV law n=2 (interleaved)"]
+    assert (n2["value"], n2["reference_value"], n2["ratio"]) == (1.0, 2.0, 0.55)
+    assert rows["NTV law n=5"]["value"] == 5.0 and rows["NTV law n=5"]["ratio"] is None
+    assert rows["realtime_1000hz missed periods"]["value"] == pytest.approx(0.49, rel=1e-14)
+    assert rows["realtime_1000hz missed periods"]["reference_value"] == pytest.approx(0.4)
 
 
-def test_every_row_with_a_target_says_met_or_missed():
-    rows, _ = _rows()
-    for r in rows.values():
-        assert (r["target"] != "") == isinstance(r["met"], bool), r
+@pytest.mark.parametrize("path, value, figure", [
+    ("laws/sympy/1/ours_us", 5.5, "NTV law n=3 (interleaved)"),     # > 5 us, as shown
+    ("laws/sympy/1/ratio", 1.0, "NTV law n=3 (interleaved)"),       # ratio < 1 strict
+    ("laws/laws/10/ntv/us", 300.0, "NTV law n=10"),                  # < 300 us strict
+    ("laws/laws/10/setup_ntv_cold/s", 1.0, "NTV set-up n=10"),
+    ("laws/growth/ntv", 3.01, "growth of the NTV law in n"),
+    ("loop/lockstep_ex1_events/steps_per_s", 2399.0, "lockstep Example 1, events"),
+    ("loop/realtime_1000hz/jitter_p99_ms", 0.3, "realtime_1000hz jitter p99"),
+    ("loop/realtime_1000hz/missed_fraction", 0.005, "realtime_1000hz missed periods"),
+    ("loop/recorder_1000hz_x2_topics/lost", 1, "recorder_1000hz_x2_topics lost"),
+    ("loop/lockstep_ex2_events/rss_mb_plant", 90.1, "RSS plant after start-up"),
+    ("loop/soak_120s/controller/slope_mb_per_10min", 5.0, "soak 120 s: controller RSS growth"),
+    ("loop/soak_120s/state_samples_lost", 2, "soak 120 s: state samples lost by the recorder"),
+])
+def test_one_figure_across_its_target_is_missed_and_printed_so(path, value, figure, capsys):
+    rows = _rows(_with(path, value))
+    assert rows[figure]["met"] is False
+    assert [f for f, r in rows.items() if r["met"] is False] == [figure]
+    run.print_table(list(rows.values()))
+    lines = capsys.readouterr().out.splitlines()
+    row = [ln for ln in lines if ln.startswith(figure + " ")]
+    assert len(row) == 1 and row[0].endswith("MISSED"), lines
+    assert sum(ln.endswith("MISSED") for ln in lines) == 1
+    assert sum(ln.endswith(" met") for ln in lines) == 15
+
+
+def test_a_failing_benchmark_stops_run_with_its_status(tmp_path):
+    failing = tmp_path / "bench_fails.py"
+    failing.write_text("import sys\nprint('sympy reference and pt_core disagree', "
+                       "file=sys.stderr)\nsys.exit(3)\n")
+    with pytest.raises(SystemExit) as info:
+        run._run(str(failing), quick=True)
+    assert "exited with status 3" in str(info.value.code)
+    assert "sympy reference and pt_core disagree" in str(info.value.code)
+    ok = tmp_path / "bench_ok.py"
+    ok.write_text("print('progress line')\nprint('{\"figure\": 1.5}')\n")
+    assert run._run(str(ok), quick=True) == {"figure": 1.5}
