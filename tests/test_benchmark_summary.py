@@ -17,11 +17,19 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-try:
-    import run
-finally:
-    sys.path.pop(0)
+
+
+@pytest.fixture(scope="module")
+def run():
+    """benchmarks/run.py, imported when the first test here runs, not at collection:
+    hypothesis draws examples from the constants of the local modules already imported,
+    so importing run.py while collecting changes the examples of test_fuzz.py."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import run as module
+    finally:
+        sys.path.pop(0)
+    return module
 
 
 def _law(ntv_us: float) -> dict:
@@ -69,7 +77,7 @@ MET = {
 }
 
 
-def _rows(result: dict) -> dict:
+def _rows(run, result: dict) -> dict:
     return {r["figure"]: r for r in run.summary_rows(result)}
 
 
@@ -85,8 +93,8 @@ def _with(path: str, value) -> dict:
     return result
 
 
-def test_every_target_met_and_every_ratio_from_its_own_pair():
-    rows = _rows(MET)
+def test_every_target_met_and_every_ratio_from_its_own_pair(run):
+    rows = _rows(run, MET)
     targeted = {f: r for f, r in rows.items() if r["target"]}
     assert len(targeted) == 16
     assert all(r["met"] is True for r in targeted.values()), targeted
@@ -120,8 +128,9 @@ def test_every_target_met_and_every_ratio_from_its_own_pair():
     ("loop/soak_120s/controller/slope_mb_per_10min", 5.0, "soak 120 s: controller RSS growth"),
     ("loop/soak_120s/state_samples_lost", 2, "soak 120 s: state samples lost by the recorder"),
 ])
-def test_one_figure_across_its_target_is_missed_and_printed_so(path, value, figure, capsys):
-    rows = _rows(_with(path, value))
+def test_one_figure_across_its_target_is_missed_and_printed_so(path, value, figure, capsys,
+                                                              run):
+    rows = _rows(run, _with(path, value))
     assert rows[figure]["met"] is False
     assert [f for f, r in rows.items() if r["met"] is False] == [figure]
     run.print_table(list(rows.values()))
@@ -132,7 +141,7 @@ def test_one_figure_across_its_target_is_missed_and_printed_so(path, value, figu
     assert sum(ln.endswith(" met") for ln in lines) == 15
 
 
-def test_a_failing_benchmark_stops_run_with_its_status(tmp_path):
+def test_a_failing_benchmark_stops_run_with_its_status(tmp_path, run):
     failing = tmp_path / "bench_fails.py"
     failing.write_text("import sys\nprint('sympy reference and pt_core disagree', "
                        "file=sys.stderr)\nsys.exit(3)\n")
