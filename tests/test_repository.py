@@ -49,13 +49,15 @@ def test_package_metadata(pkg):
 def test_pt_core_is_ros_free():
     for path in (ROOT / "src" / "pt_core").rglob("*.py"):
         text = path.read_text()
-        assert not re.search(r"^\s*(import|from) (rclpy|std_msgs|rosgraph_msgs)\b", text, re.M), path
+        pattern = r"^\s*(import|from) (rclpy|std_msgs|rosgraph_msgs)\b"
+        assert not re.search(pattern, text, re.M), path
 
 
 @pytest.mark.parametrize("launch", sorted((ROOT / "src/pt_bringup/launch").glob("*.launch.py")))
 def test_launch_files_name_real_packages_and_examples(launch):
     """Every launch file goes through the one helper; the executables it starts exist (the
-    launch files themselves run in tests/test_ros2_cli.py)."""
+    launch files themselves run in tests/test_ros2_cli.py).
+    """
     from pt_bringup.examples import EXAMPLES
     text = launch.read_text()
     compile(text, str(launch), "exec")
@@ -91,3 +93,69 @@ def test_every_example_file_loads():
     assert len(files) == 8
     for f in files:
         ClosedLoopConfig.from_file(str(f))
+
+
+# -- rosdep: every import declared, nothing declared that is not imported ------------------
+#: Python module -> rosdep key, for what is not a ROS package of the same name.
+ROSDEP_KEYS = {
+    "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib", "rosbags": "python3-rosbags-pip",
+    "ruamel": "python3-ruamel.yaml", "mcap": "mcap-ros2-support",
+    "mcap_ros2": "mcap-ros2-support", "pytest": "python3-pytest",
+    "hypothesis": "python3-hypothesis", "sympy": "python3-sympy", "mpmath": "python3-mpmath",
+}
+#: ROS packages imported under their own name.
+ROS_PACKAGES = {"rclpy", "std_msgs", "std_srvs", "diagnostic_msgs", "rosgraph_msgs",
+                "rcl_interfaces", "lifecycle_msgs", "builtin_interfaces", "ament_index_python",
+                "launch", "launch_ros"}
+#: Build-time tooling every ament_python package has (setup.py), not a run dependency.
+TOOLING = {"setuptools"}
+#: Needed at run time without an import statement: message packages the recorder loads by
+#: type name (the loop's topics), executables the launch file starts.
+RUNTIME_ONLY = {"pt_bag": {"std_msgs", "rosgraph_msgs", "diagnostic_msgs"},
+                "pt_bringup": {"pt_plant_sim", "pt_observer", "pt_controller"}}
+
+
+def _imports(paths) -> set[str]:
+    """Top-level modules imported (at any depth) by the Python files ``paths``."""
+    import sys
+    names: set[str] = set()
+    for path in paths:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+    return {n for n in names if n not in sys.stdlib_module_names and n not in TOOLING}
+
+
+def _keys(modules: set[str], pkg: str, local: set[str]) -> set[str]:
+    keys = set()
+    for m in modules:
+        if m == pkg or m in local:
+            continue          # the package itself, or a helper module of its own test dir
+        if m in PACKAGES or m in ROS_PACKAGES:
+            keys.add(m)
+        else:
+            assert m in ROSDEP_KEYS, f"{pkg} imports {m}: give it a rosdep key in ROSDEP_KEYS"
+            keys.add(ROSDEP_KEYS[m])
+    return keys
+
+
+@pytest.mark.parametrize("pkg", PACKAGES)
+def test_package_xml_declares_exactly_what_the_package_imports(pkg):
+    root = ET.parse(ROOT / "src" / pkg / "package.xml").getroot()
+    declared = {kind: {e.text for e in root if e.tag == kind}
+                for kind in ("exec_depend", "test_depend", "depend", "build_depend")}
+    run = declared["exec_depend"] | declared["depend"]
+    test_dir = ROOT / "src" / pkg / "test"
+    local = {p.stem for p in test_dir.glob("*.py")} | {"conftest"}
+    needs_run = _keys(_imports((ROOT / "src" / pkg / pkg).rglob("*.py")), pkg, local)
+    needs_run |= RUNTIME_ONLY.get(pkg, set())
+    needs_test = _keys(_imports(test_dir.glob("*.py")), pkg, local) - needs_run
+    assert needs_run - run == set(), f"{pkg}: imported but not an exec_depend"
+    assert run - needs_run == set(), f"{pkg}: exec_depend never imported"
+    assert needs_test - declared["test_depend"] - run == set(), f"{pkg}: test import undeclared"
+    assert declared["test_depend"] - needs_test - {"python3-pytest"} == set(), \
+        f"{pkg}: test_depend never imported by its tests"
+    assert not declared["build_depend"], f"{pkg}: an ament_python package builds nothing"

@@ -7,8 +7,10 @@
   <maintainer email="maintainers@pt-control.invalid">pt_control maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <buildtool_depend>ament_python</buildtool_depend>
+
   <exec_depend>rclpy</exec_depend>
-  <!-- the message types of the default topics, imported by name (record_node, replay) -->
+  <!-- the message types of the loop's topics, imported by type name (record_node, replay) -->
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -17,9 +19,10 @@
   <!-- rosbags comes from pip (this key installs it with pip); README gives the version range -->
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-ruamel.yaml</exec_depend>
+  <exec_depend>pt_ros_common</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>pt_ros_common</test_depend>
+  <test_depend>python3-yaml</test_depend>
   <test_depend>mcap-ros2-support</test_depend>
 
   <export>

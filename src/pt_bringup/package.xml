@@ -7,16 +7,21 @@
   <maintainer email="maintainers@pt-control.invalid">pt_control maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <buildtool_depend>ament_python</buildtool_depend>
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>pt_core</exec_depend>
   <exec_depend>pt_ros_common</exec_depend>
   <exec_depend>pt_bag</exec_depend>
+  <!-- started by the launch file and the demo -->
   <exec_depend>pt_plant_sim</exec_depend>
   <exec_depend>pt_observer</exec_depend>
   <exec_depend>pt_controller</exec_depend>

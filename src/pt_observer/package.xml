@@ -7,12 +7,11 @@
   <maintainer email="maintainers@pt-control.invalid">pt_control maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
+  <buildtool_depend>ament_python</buildtool_depend>
+
   <exec_depend>std_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>pt_core</exec_depend>
   <exec_depend>pt_ros_common</exec_depend>
 

@@ -7,10 +7,14 @@
   <maintainer email="maintainers@pt-control.invalid">pt_control maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <buildtool_depend>ament_python</buildtool_depend>
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>pt_core</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
