@@ -146,7 +146,8 @@ def rss_mb(pid: int) -> float:
 
 def plant_diagnostics(w: World) -> list:
     """Subscribe to /diagnostics; the returned list fills with (stamp_s, {key: value}) of
-    the plant.  At 1 Hz this costs the loop nothing, unlike a per-step subscription."""
+    the plant.  At 1 Hz this costs the loop nothing, unlike a per-step subscription.
+    """
     from diagnostic_msgs.msg import DiagnosticArray
     got: list = []
 

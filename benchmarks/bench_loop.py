@@ -51,7 +51,8 @@ def pingpong(seconds: float, executor: str, reliability: str = "reliable") -> di
 def lockstep(example: str, observer: bool, seconds: float, executor: str,
              reliability: str = "reliable") -> dict:
     """Steps per second of the lockstep loop, from the plant's own /diagnostics (k and the
-    stamp of two reports), so that no extra subscriber loads the loop."""
+    stamp of two reports), so that no extra subscriber loads the loop.
+    """
     from std_srvs.srv import Trigger
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
@@ -93,7 +94,8 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
 def realtime(rate: float, seconds: float, priority: int = 0) -> dict:
     """Example 1 in real time: the plant's timer jitter, missed periods and loop latency
     (sample published -> first control computed from it received) from its /diagnostics,
-    and CPU per node.  ``priority`` > 0 runs the nodes with ``sched_priority`` (SCHED_FIFO)."""
+    and CPU per node.  ``priority`` > 0 runs the nodes with ``sched_priority`` (SCHED_FIFO).
+    """
     from std_srvs.srv import Trigger
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)

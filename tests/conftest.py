@@ -25,7 +25,8 @@ def ros(tmp_path):
 @pytest.fixture
 def cli(ros):
     """The real ``ros2`` CLI on ``ros``'s domain (skips, or fails under
-    ``PT_REQUIRE_ROS2_CLI=1``, without it); its launches are ended and its daemon stopped."""
+    ``PT_REQUIRE_ROS2_CLI=1``, without it); its launches are ended and its daemon stopped.
+    """
     from cli_harness import Cli
     c = Cli(ros)
     try:

@@ -147,7 +147,8 @@ def assert_samples_equal(recorded_t, recorded, replayed_t, replayed, *, rtol: fl
         i = int(np.nonzero(missing)[0][0])
         raise AssertionError(
             f"{what}: {int(missing.sum())} of {rt.size} recorded samples were not replayed; "
-            f"first missing: index {i}, t = {float(rt[i])!r}; missing times: {_fmt_times(rt[missing])}")
+            f"first missing: index {i}, t = {float(rt[i])!r}; "
+            f"missing times: {_fmt_times(rt[missing])}")
     extra = ~np.isin(pt, rt)
     if extra.any():
         raise AssertionError(f"{what}: {int(extra.sum())} replayed samples have times the "

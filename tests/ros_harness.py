@@ -232,7 +232,8 @@ def derived_params(base: Path, out: Path, **sections: dict) -> Path:
 def start_process(env: RosTestEnv, cmd: list, name: str) -> subprocess.Popen:
     """Start any command (e.g. ``record_node --out BAG``, ``pt-replay BAG ...``) like
     :meth:`RosTestEnv.start`: in ``env``'s domain, its own process group, output to
-    ``<tmp>/<name>.log``, ended by ``env.close()`` (by PID) if still running."""
+    ``<tmp>/<name>.log``, ended by ``env.close()`` (by PID) if still running.
+    """
     log = open(env.tmp / f"{name}.log", "w")
     p = subprocess.Popen([str(c) for c in cmd], env=env.env, stdout=log,
                          stderr=subprocess.STDOUT, start_new_session=True)
@@ -244,7 +245,8 @@ def start_process(env: RosTestEnv, cmd: list, name: str) -> subprocess.Popen:
 def wait_exit(env: RosTestEnv, p: subprocess.Popen, timeout: float, what: str) -> int:
     """Spin the probe until process ``p`` (started by ``env``) exits; return its code.
 
-    Fails with the process log on timeout (the process is left to ``env.close()``)."""
+    Fails with the process log on timeout (the process is left to ``env.close()``).
+    """
     end = time.monotonic() + timeout
     while p.poll() is None:
         if time.monotonic() > end:
@@ -259,7 +261,8 @@ def wait_exit(env: RosTestEnv, p: subprocess.Popen, timeout: float, what: str) -
 def collect_qos(env: RosTestEnv, topic: str, msg_type=Float64MultiArray,
                 reliability: str = "reliable", depth: int = 1000) -> "_Box":
     """Like :meth:`RosTestEnv.collect` with a chosen reliability (``best_effort`` matches a
-    best-effort publisher, which a reliable subscription does not)."""
+    best-effort publisher, which a reliable subscription does not).
+    """
     from pt_ros_common.qos import data_qos
     from rclpy.qos import QoSProfile
     q = data_qos(reliability)
@@ -279,7 +282,8 @@ def spin_for(env: RosTestEnv, seconds: float) -> None:
 def kill_process(env: RosTestEnv, p: subprocess.Popen, sig: int = signal.SIGKILL,
                  timeout: float = 10.0) -> int:
     """Send ``sig`` (default SIGKILL, ``kill -9``) to one started process by PID, wait for it
-    and forget it (so that its exit code does not fail :meth:`RosTestEnv.spin_until`)."""
+    and forget it (so that its exit code does not fail :meth:`RosTestEnv.spin_until`).
+    """
     if p.poll() is None:
         os.kill(p.pid, sig)
         p.wait(timeout)
@@ -300,7 +304,8 @@ def alive(env: RosTestEnv) -> list[str]:
 
 def diagnostics_of(box: Sequence, node: str) -> list[tuple[int, str, dict[str, str]]]:
     """``(level, message, {key: value})`` of every /diagnostics status of pt_control node
-    ``node`` (fully qualified name, e.g. ``/controller``) in a collected box, in order."""
+    ``node`` (fully qualified name, e.g. ``/controller``) in a collected box, in order.
+    """
     name = f"pt_control: {node}"
     out = []
     for arr in box:
@@ -335,7 +340,8 @@ def well_formed(msgs: Sequence, labels: Sequence[str], rate_hz: Optional[float] 
                 ) -> list[Float64MultiArray]:
     """The messages of a collected box that follow the wire convention (and, with
     ``rate_hz``, carry a sample time k / rate_hz): what a node's own publisher sent, without
-    the malformed or off-sample messages a test injected on the same topic."""
+    the malformed or off-sample messages a test injected on the same topic.
+    """
     from pt_ros_common.messages import MalformedMessage, parse_array
     out = []
     for m in msgs:
@@ -353,7 +359,8 @@ def call_trigger_retry(env: RosTestEnv, service: str, attempts: int = 3,
                        timeout: float = 10.0) -> str:
     """:meth:`RosTestEnv.call_trigger` with a fresh client per attempt: after a ``kill -9``
     the dead server lingers in the DDS graph until its lease expires, and a request sent
-    while the restarted server is still being discovered can go unanswered."""
+    while the restarted server is still being discovered can go unanswered.
+    """
     for i in range(attempts):
         try:
             return env.call_trigger(service, timeout)

@@ -48,7 +48,8 @@ def _arr(label, data) -> Float64MultiArray:
 
 def bad_messages(labels: list[str], t: float) -> list[tuple[Float64MultiArray, str]]:
     """Malformed messages for a topic with ``labels`` near sample time ``t``, with the cause
-    each must be dropped for."""
+    each must be dropped for.
+    """
     lab = ",".join(labels)
     good = [t] + [0.5] * (len(labels) - 1)
     return [
@@ -86,7 +87,8 @@ def _injector(ros, topic: str, n_subscribers: int):
 # -- bad messages in a running lockstep loop ---------------------------------------------------
 def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
     """Malformed ``state`` (to the controller) and ``control`` (to the plant) in a running
-    Example 1 loop: dropped and counted by cause; the run equals simulate_sampled exactly."""
+    Example 1 loop: dropped and counted by cause; the run equals simulate_sampled exactly.
+    """
     # the test's injectors are a second publisher of state and control, declared as such
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "e1.yaml",
                             plant={"duration": 3.0}, controller={"tp": 2.5},
@@ -125,7 +127,8 @@ def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
     # the loop never saw them: identical to pt_core
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
     t, x = samples_by_time(well_formed(state, STATE, 1000.0))
-    tu, u = samples_by_time([m for m in well_formed(control, ["t", "u"], 1000.0) if m.data[0] <= 3.0])
+    tu, u = samples_by_time([m for m in well_formed(control, ["t", "u"], 1000.0)
+                             if m.data[0] <= 3.0])
     assert np.array_equal(t, ref.t) and np.array_equal(tu, ref.t)
     np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=0)
     np.testing.assert_allclose(x, ref.x, rtol=1e-12, atol=1e-300)
@@ -134,7 +137,8 @@ def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
 
 def test_example2_bad_output_estimate_and_control_dropped_loop_unchanged(ros):
     """Example 2 (three processes): malformed ``output`` and ``control`` reach the observer,
-    malformed ``state_estimate`` the controller, malformed ``control`` the plant."""
+    malformed ``state_estimate`` the controller, malformed ``control`` the plant.
+    """
     params = derived_params(CONFIG / "example2_output_feedback.yaml", ros.tmp / "e2.yaml",
                             plant={"duration": 3.5}, observer={"T": 2.0},
                             controller={"tp": 3.0}, **{"/**": {"expected_publishers": 2}})
@@ -224,7 +228,8 @@ class ProbedController:
 
     def send(self, t: float, x: list[float]) -> None:
         """Publish a state and record what the node must answer (the rules of Health.accept:
-        an earlier sample time is dropped unless it is 0; a repeated one is answered)."""
+        an earlier sample time is dropped unless it is 0; a repeated one is answered).
+        """
         self.pub.publish(make_array(t, x, STATE))
         if self.last_t is not None and t < self.last_t and t != 0.0:
             self.backwards += 1
@@ -268,7 +273,8 @@ def _check_answers(ctl: ProbedController) -> None:
 def test_singular_gain_every_law_publishes_only_finite_values(ros):
     """Six controllers (ntv r = 1 without and with guard, ntv r = 0, smc, linear, song2017)
     fed x from 1e-300 to 1e300 at t = 0, tp - 1e-3 ... tp - 1e-12, tp, tp + 5, 1e9, a new
-    episode at 0, a backwards time, a repeated time and a ~/reset mid-episode."""
+    episode at 0, a backwards time, a repeated time and a ~/reset mid-episode.
+    """
     diag = ros.collect("/diagnostics", DiagnosticArray)
     ctls = [ProbedController(ros, ns, over) for ns, over in LAWS.items()]
     ros.spin_until(lambda: all(c.ready() for c in ctls), 60.0, "the controllers to match")
@@ -297,7 +303,8 @@ def test_singular_gain_every_law_publishes_only_finite_values(ros):
 
 def test_saturation_reported_in_status_and_diagnostics(ros):
     """u_max = 0.5: |u| <= 0.5 on the wire, status ``saturated`` = 1 exactly where
-    |u_raw| > u_max, events.saturated on /diagnostics counts them."""
+    |u_raw| > u_max, events.saturated on /diagnostics counts them.
+    """
     diag = ros.collect("/diagnostics", DiagnosticArray)
     c = ProbedController(ros, "sat", {"law": "ntv", "tp": TP, "u_max": 0.5})
     ros.spin_until(c.ready, 60.0, "the controller to match")
@@ -338,7 +345,8 @@ _KIND_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAME
 
 def _random_value(rng: random.Random, kind: str | None = None) -> ParameterValue:
     """A random value; of the declared type ``kind`` 2/3 of the time when given (so that
-    pt_core's rules are reached, not only rclpy's type check)."""
+    pt_core's rules are reached, not only rclpy's type check).
+    """
     t = (_KIND_TYPES[kind] if kind is not None and rng.random() < 2 / 3
          else rng.choice(_TYPES))
     v = ParameterValue(type=t)
@@ -377,7 +385,8 @@ def _random_name(rng: random.Random, names: list[str]) -> str:
 def test_parameter_fuzz_never_kills_the_node_and_every_rejection_has_a_reason(ros):
     """~200 random set attempts (names, types, values incl. NaN/Inf/huge, batches of 1-3):
     every answer arrives, a rejection always carries a reason, the node stays up, and
-    afterwards its control equals pt_core's law built from the parameters it reports."""
+    afterwards its control equals pt_core's law built from the parameters it reports.
+    """
     rng = random.Random(20261213)
     params = CONFIG / "example1_ntv.yaml"
     control = ros.collect("control")
@@ -432,7 +441,8 @@ def test_parameter_fuzz_never_kills_the_node_and_every_rejection_has_a_reason(ro
 def test_observer_never_publishes_a_non_finite_estimate(ros):
     """An observer without guard (freeze_before = 0) whose step just before T meets a huge
     (finite) output overflows: the node keeps its last finite estimate, publishes nothing
-    for that sample, reports ERROR on /diagnostics, and recovers at the next episode."""
+    for that sample, reports ERROR on /diagnostics, and recovers at the next episode.
+    """
     params = derived_params(CONFIG / "example2_output_feedback.yaml", ros.tmp / "obs.yaml",
                             observer={"T": 2.0, "guard.freeze_before": 0.0})
     diag = ros.collect("/diagnostics", DiagnosticArray)

@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def run():
     """benchmarks/run.py, imported when the first test here runs, not at collection:
     hypothesis draws examples from the constants of the local modules already imported,
-    so importing run.py while collecting changes the examples of test_fuzz.py."""
+    so importing run.py while collecting changes the examples of test_fuzz.py.
+    """
     sys.path.insert(0, str(ROOT / "benchmarks"))
     try:
         import run as module
@@ -83,7 +84,8 @@ def _rows(run, result: dict) -> dict:
 
 def _with(path: str, value) -> dict:
     """A copy of MET with the entry at ``path`` ("loop/lockstep_ex1_events/steps_per_s")
-    set to ``value``."""
+    set to ``value``.
+    """
     result = copy.deepcopy(MET)
     *keys, last = path.split("/")
     d = result

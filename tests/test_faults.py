@@ -76,7 +76,8 @@ def test_controller_killed_and_restarted_loop_resumes_identical(ros):
     the plant survives and re-sends its sample every lockstep_timeout, the new controller
     answers it, and -- being memoryless and using the sample time in each state message --
     continues the same episode (tp counts from the plant's start): the whole run still
-    equals simulate_sampled and reaches the origin by tp."""
+    equals simulate_sampled and reaches the origin by tp.
+    """
     params = _example1(ros)
     state, control = ros.collect("state"), ros.collect("control")
     status, cstatus = ros.collect("/plant/status"), ros.collect("/controller/status")
@@ -128,7 +129,8 @@ def _applied(status) -> dict[int, float]:
 
 def _emulate_observer_restart(cfg: ClosedLoopConfig, k_restart: int):
     """simulate_sampled with the observer started afresh (xhat0) at sample ``k_restart``:
-    what a restarted observer_node does (its first output sample is its xhat0)."""
+    what a restarted observer_node does (its first output sample is its xhat0).
+    """
     plant, x = build_plant(cfg.plant)
     ctrl = build_controller(cfg.controller)
     obs = build_observer(cfg.observer)
@@ -196,7 +198,8 @@ def _observer_restart_run(ros, kill_at: float):
 def test_observer_killed_before_T_restarted_recovers_by_T(ros):
     """kill -9 the observer at t = 1 s < T = 2 s (Example 2): the restarted observer starts
     from xhat0 at the first output it sees, but its gains use the sample time (T counts from
-    the plant's episode start), so the estimate still converges by T and the state by tp."""
+    the plant's episode start), so the estimate still converges by T and the state by tp.
+    """
     t, x, xhat, k_r = _observer_restart_run(ros, 1.0)
     err = np.linalg.norm(x - xhat, axis=1)
     assert err[k_r] > 1.0                                   # xhat0 = 0 far from x
@@ -210,7 +213,8 @@ def test_observer_killed_after_T_restarted_converges_only_asymptotically(ros):
     observer is past T, so it runs the constant after-T gains (s^2 + s + 1) from xhat0 and the
     estimate error decays only exponentially; the prescribed time is lost for this episode
     (pt_core emulation of a restart at 2.5 s: |x| 0.59 at the restart, 0.40 at tp, 0.61 at
-    4 s, 5e-4 at 20 s; before the kill |x| was on its way to 1e-6 at tp)."""
+    4 s, 5e-4 at 20 s; before the kill |x| was on its way to 1e-6 at tp).
+    """
     t, x, xhat, k_r = _observer_restart_run(ros, 2.2)
     err = np.linalg.norm(x - xhat, axis=1)
     norm = np.linalg.norm(x, axis=1)
@@ -224,7 +228,8 @@ def test_observer_killed_after_T_restarted_converges_only_asymptotically(ros):
 def test_plant_killed_and_restarted_starts_a_new_episode(ros):
     """kill -9 the plant of Example 2 at t = 1.5 s; observer and controller just wait.  The
     restarted plant starts a new episode at t = 0 from x0; both recognise the time restart as
-    a new episode (events.new_episode) and the new episode equals simulate_sampled."""
+    a new episode (events.new_episode) and the new episode equals simulate_sampled.
+    """
     params = _example2(ros)
     state, control = ros.collect("state"), ros.collect("control")
     estimate, status = ros.collect("state_estimate"), ros.collect("/plant/status")
@@ -276,7 +281,8 @@ def test_best_effort_with_every_tenth_state_lost_still_identical(ros):
     """qos.reliability: best_effort on every data topic and a relay that drops every 10th
     ``state`` message on its way to the controller: each lost sample goes unanswered, the
     plant re-sends it after lockstep_timeout (10 ms), and the run still equals
-    simulate_sampled (checked on the plant's reliable ~/status: t, k and the applied u)."""
+    simulate_sampled (checked on the plant's reliable ~/status: t, k and the applied u).
+    """
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "be.yaml",
                             **{"/**": {"qos.reliability": "best_effort"}},
                             plant={"duration": 3.0, "lockstep_timeout": 0.01},
@@ -336,7 +342,8 @@ def test_controller_stale_input_publishes_safe_control_and_recovers(ros):
     """Real time (lockstep: false), the probe is the state source: 1 s of states at ~20 Hz,
     2 s of nothing, 1.5 s of states again.  After input_timeout the controllers publish the
     safe control (stale_action zero: u = 0; hold: the last u) with status ``stale`` = 1 and a
-    WARN on /diagnostics; with fresh data they return to the law by themselves."""
+    WARN on /diagnostics; with fresh data they return to the law by themselves.
+    """
     diag = ros.collect("/diagnostics", DiagnosticArray)
     ctls = {a: _realtime_controller(ros, f"stale_{a}", a) for a in ("zero", "hold")}
     ros.spin_until(lambda: all(p.get_subscription_count() > 0
@@ -398,7 +405,8 @@ def test_plant_stale_control_when_controller_stopped(ros):
     brought back towards the origin (no timing assertion: wall-clock timing varies).  (With
     tp = 3 s the same stop leaves |x| ~ 1.7 one second before tp and the real-time loop, one
     or two samples late at 200 Hz, then diverges: measured |x| = 158 at the end; see
-    docs/RELIABILITY.md.)"""
+    docs/RELIABILITY.md.)
+    """
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "rt.yaml",
                             **{"/**": {"lockstep": False, "rate_hz": 200.0}},
                             plant={"duration": 5.0, "x0": [-0.5, 0.0, 0.5],
@@ -447,7 +455,8 @@ def test_observer_rerequests_a_lost_control(ros):
     observer, so it cannot integrate to t_1.  When the plant re-sends sample 1 (after
     lockstep_timeout), the observer re-publishes its estimate of t_0, which makes the
     controller answer t_0 again; with that control it integrates to t_1.  (Without this a
-    restarted observer that matched the controller late would wait for ever.)"""
+    restarted observer that matched the controller late would wait for ever.)
+    """
     params = _example2(ros)
     estimate, diag = ros.collect("state_estimate"), ros.collect("/diagnostics", DiagnosticArray)
     ros.start("pt_observer", "observer_node", params)

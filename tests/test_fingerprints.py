@@ -1,5 +1,6 @@
 """Every shipped example still gives the same sampled-data run, bit for bit, as at the commit
-that wrote ``tests/data/example_fingerprints.json`` (tools/fingerprint_examples.py)."""
+that wrote ``tests/data/example_fingerprints.json`` (tools/fingerprint_examples.py).
+"""
 
 from __future__ import annotations
 

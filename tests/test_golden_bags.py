@@ -197,7 +197,8 @@ def test_example3_bag_is_pt_core_s_simulation_and_shows_the_paper_s_claims():
     """The golden Example 3 bag against a fresh :func:`simulate_sampled` of its own
     parameter file (the nodes run the same calls, so sample for sample to round-off), and
     Theorem 3's claims on that fresh full-rate run: converged at tp, held at the origin
-    after tp by a control whose running mean is -F against the persistent disturbance."""
+    after tp by a control whose running mean is -F against the persistent disturbance.
+    """
     from pt_core.config import ClosedLoopConfig
     from pt_core.simulate import last_sample_before, simulate_sampled
 

@@ -124,7 +124,8 @@ def test_bad_parameter_file_exits_nonzero_with_message(ros, change, words):
 
 def test_rclpy_own_parameters_in_the_file_are_accepted(ros):
     """A file may set the parameters rclpy declares itself (pt_core.params.is_ros_own): the
-    node starts, as pt-sim reading the same file does, and rclpy applies them."""
+    node starts, as pt-sim reading the same file does, and rclpy applies them.
+    """
     from pt_core.config import ClosedLoopConfig
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "ros_own.yaml",
                             controller={"use_sim_time": False,
@@ -142,7 +143,8 @@ def test_rclpy_own_parameters_in_the_file_are_accepted(ros):
 
 def test_sched_priority_puts_every_thread_of_the_node_under_fifo(ros):
     """``sched_priority: 10`` moves all threads of the process (DDS ones included) to
-    SCHED_FIFO; where the kernel refuses, the node warns, keeps running and changes nothing."""
+    SCHED_FIFO; where the kernel refuses, the node warns, keeps running and changes nothing.
+    """
     import os
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "fifo.yaml",
                             **{"/**": {"sched_priority": 10}})

@@ -1,6 +1,7 @@
 """Fingerprints of pt_core's sampled-data run of every shipped example, bit for bit.
 
-    tools/with_env.sh .venv python tools/fingerprint_examples.py > tests/data/example_fingerprints.json
+    tools/with_env.sh .venv python tools/fingerprint_examples.py \\
+        > tests/data/example_fingerprints.json
 
 writes, per parameter file in src/pt_bringup/config, the SHA-256 of the exact bytes of each
 array of :func:`pt_core.simulate.simulate_sampled` (t, x, u, y, xhat, phase, mu) and the

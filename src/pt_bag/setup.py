@@ -1,4 +1,4 @@
-"""ament_python package pt_bag: rosbag2 bags of pt_control: recorder, replay, plots and CSV export."""
+"""ament_python package pt_bag (what it holds: its package.xml)."""
 
 from setuptools import find_packages, setup
 
@@ -19,5 +19,11 @@ setup(
     description="rosbag2 bags of pt_control: recorder, replay, plots and CSV export.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    entry_points={"console_scripts": ["record_node = pt_bag.record_node:main", "pt-record = pt_bag.record_node:main", "pt-replay = pt_bag.replay:main", "pt-plot = pt_bag.plot_bag:main", "pt-export = pt_bag.export_bag:main"]},
+    entry_points={"console_scripts": [
+        "record_node = pt_bag.record_node:main",
+        "pt-record = pt_bag.record_node:main",
+        "pt-replay = pt_bag.replay:main",
+        "pt-plot = pt_bag.plot_bag:main",
+        "pt-export = pt_bag.export_bag:main",
+    ]},
 )

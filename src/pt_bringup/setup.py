@@ -1,4 +1,4 @@
-"""ament_python package pt_bringup: Parameter files, launch files and the demo runner of pt_control."""
+"""ament_python package pt_bringup (what it holds: its package.xml)."""
 
 from glob import glob
 

@@ -1,4 +1,4 @@
-"""ament_python package pt_controller: Prescribed-time controller node: NTV state/output feedback (Theorems 1-2), sliding mode (Theorem 3) and baselines, with the phase switch at tp."""
+"""ament_python package pt_controller (what it holds: its package.xml)."""
 
 from setuptools import find_packages, setup
 
@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer="pt_control maintainers",
     maintainer_email="maintainers@pt-control.invalid",
-    description="Prescribed-time controller node: NTV state/output feedback (Theorems 1-2), sliding mode (Theorem 3) and baselines, with the phase switch at tp.",
+    description=("Prescribed-time controller node: NTV state/output feedback (Theorems 1-2), "
+                 "sliding mode (Theorem 3) and baselines, with the phase switch at tp."),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={"console_scripts": ["controller_node = pt_controller.controller_node:main"]},

@@ -1,4 +1,4 @@
-"""ament_python package pt_core: Prescribed-time control (Ye and Song): control laws, observer, plants and simulation; ROS-free numpy core."""
+"""ament_python package pt_core (what it holds: its package.xml)."""
 
 from setuptools import find_packages, setup
 
@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer="pt_control maintainers",
     maintainer_email="maintainers@pt-control.invalid",
-    description="Prescribed-time control (Ye and Song): control laws, observer, plants and simulation; ROS-free numpy core.",
+    description=("Prescribed-time control (Ye and Song): control laws, observer, plants and "
+                 "simulation; ROS-free numpy core."),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={"console_scripts": ["pt-sim = pt_core.cli:main"]},

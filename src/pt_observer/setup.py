@@ -1,4 +1,4 @@
-"""ament_python package pt_observer: Prescribed-time observer node (Lemma 2, Holloway and Krstic) publishing the state estimate."""
+"""ament_python package pt_observer (what it holds: its package.xml)."""
 
 from setuptools import find_packages, setup
 
@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer="pt_control maintainers",
     maintainer_email="maintainers@pt-control.invalid",
-    description="Prescribed-time observer node (Lemma 2, Holloway and Krstic) publishing the state estimate.",
+    description=("Prescribed-time observer node (Lemma 2, Holloway and Krstic) publishing the "
+                 "state estimate."),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={"console_scripts": ["observer_node = pt_observer.observer_node:main"]},

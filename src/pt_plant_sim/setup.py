@@ -1,4 +1,4 @@
-"""ament_python package pt_plant_sim: Plant simulator node: a canonical-form plant (eq. 1) integrated between samples, publishing state, output and /clock."""
+"""ament_python package pt_plant_sim (what it holds: its package.xml)."""
 
 from setuptools import find_packages, setup
 
@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer="pt_control maintainers",
     maintainer_email="maintainers@pt-control.invalid",
-    description="Plant simulator node: a canonical-form plant (eq. 1) integrated between samples, publishing state, output and /clock.",
+    description=("Plant simulator node: a canonical-form plant (eq. 1) integrated between samples,"
+                 " publishing state, output and /clock."),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={"console_scripts": ["plant_node = pt_plant_sim.plant_node:main"]},

@@ -1,4 +1,4 @@
-"""ament_python package pt_ros_common: Shared ROS 2 plumbing of pt_control: the Float64MultiArray wire convention, parameter declaration from pt_core specs, diagnostics."""
+"""ament_python package pt_ros_common (what it holds: its package.xml)."""
 
 from setuptools import find_packages, setup
 
@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer="pt_control maintainers",
     maintainer_email="maintainers@pt-control.invalid",
-    description="Shared ROS 2 plumbing of pt_control: the Float64MultiArray wire convention, parameter declaration from pt_core specs, diagnostics.",
+    description=("Shared ROS 2 plumbing of pt_control: the Float64MultiArray wire convention, "
+                 "parameter declaration from pt_core specs, diagnostics."),
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

@@ -265,7 +265,8 @@ class Replayer:
     def _settle(self) -> None:
         """Spin for ``--delay`` s: a publisher that sees a subscription may still be
         unknown to that subscription, which then drops the first samples (they are
-        only repaired at the next reliable heartbeat, 3 s later with Fast DDS)."""
+        only repaired at the next reliable heartbeat, 3 s later with Fast DDS).
+        """
         end = time.monotonic() + max(0.0, self.args.delay)
         while time.monotonic() < end and self.stop_signal is None:
             self._spin_for(end - time.monotonic())

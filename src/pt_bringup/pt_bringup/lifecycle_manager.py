@@ -3,7 +3,8 @@
 ::
 
     ros2 run pt_bringup lifecycle_manager --ros-args \\
-        -p configure:="[record_node, controller, plant]" -p activate:="[record_node, controller, plant]"
+        -p configure:="[record_node, controller, plant]" \\
+        -p activate:="[record_node, controller, plant]"
 
 Configures every node of ``configure`` in turn, then activates every node of ``activate``
 in turn, each through its ``<node>/change_state`` service, moving to the next only when the

@@ -1,1 +1,3 @@
-"""Prescribed-time controller node: NTV state/output feedback (Theorems 1-2), sliding mode (Theorem 3) and baselines, with the phase switch at tp."""
+"""Prescribed-time controller node: NTV state/output feedback (Theorems 1-2), sliding mode
+(Theorem 3) and baselines, with the phase switch at tp.
+"""

@@ -1,4 +1,4 @@
-"""controller_node starts with the defaults of pt_core's specs and offers its interface (in-process)."""
+"""controller_node declares pt_core's specs and offers its interface in every lifecycle state."""
 
 from pt_controller.controller_node import ControllerNode
 from pt_ros_common.testing import check_node_interface

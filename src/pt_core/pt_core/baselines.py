@@ -149,7 +149,8 @@ class Song2017:
         w = [sum(comb(i, j) * d[j] * x[i - j] for j in range(i + 1)) for i in range(n)]
         s = w[n - 1] + sum(self.gains[i - 1] * w[i - 1] for i in range(1, n))
         ff = sum(comb(n, j) * self._rising[j] * mu ** j * x[n - j] for j in range(1, n + 1))
-        u = -ff - v ** self.exponent * sum(self.gains[i - 1] * w[i] for i in range(1, n)) - self.k * s
+        u = (-ff - v ** self.exponent * sum(self.gains[i - 1] * w[i] for i in range(1, n))
+             - self.k * s)
         return u, mu
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:

@@ -56,7 +56,8 @@ def build_observer(p: Mapping[str, Any]):
 
 def build_controller(p: Mapping[str, Any]) -> Controller:
     """The control law selected by ``law`` (:mod:`pt_core.registry`) from the
-    ``controller`` node's parameters."""
+    ``controller`` node's parameters.
+    """
     return registry.law(p["law"]).build(p)
 
 

@@ -79,7 +79,8 @@ _OWN: dict[str, tuple[ParamSpec, ...]] = {
 
 def node_specs(node: str, law_name: Optional[str] = None) -> tuple[ParamSpec, ...]:
     """Every parameter of ``node``: the common ones, its own, and for the controller the
-    parameters of the law ``law_name`` (default: the ``law`` parameter's default)."""
+    parameters of the law ``law_name`` (default: the ``law`` parameter's default).
+    """
     if node not in _OWN:
         raise ValueError(f"node: must be one of {list(NODES)}, got {node!r}")
     specs = COMMON + _OWN[node]

@@ -163,7 +163,7 @@ def _system_matrix(a: np.ndarray) -> np.ndarray:
 
 def _observability_matrix(A: np.ndarray, c: np.ndarray) -> np.ndarray:
     n = c.size
-    O = np.empty((n, n))
+    O = np.empty((n, n))  # noqa: E741 - the observability matrix O of the text
     row = c.astype(float).copy()
     for k in range(n):
         O[k] = row
@@ -350,7 +350,8 @@ def frozen_rate_factor(n: int, m0: int) -> float:
 
 def _delta_overflow_bound(P: np.ndarray) -> float:
     """Largest delta for which ``sum_j |P_qj| delta^j <= GAIN_MAX`` for every q
-    (sufficient: each of the at most ``n + 1`` terms is <= GAIN_MAX / (n + 1))."""
+    (sufficient: each of the at most ``n + 1`` terms is <= GAIN_MAX / (n + 1)).
+    """
     n = P.shape[0]
     share = GAIN_MAX / (n + 1)
     bound = math.inf

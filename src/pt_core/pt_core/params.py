@@ -127,7 +127,8 @@ class ParamSpec:
         strict : bool
             True for values from a parameter file or a ROS parameter service: the type
             must be exactly the declared one (a ROS parameter service rejects ``6`` for a
-            double, so does this).  False for Python callers: any real number for a double, an integral
+            double, so does this).  False for Python callers: any real number for a double, an
+            integral
             number for an int, any iterable of reals for an array.
         where : str, optional
             Name used in the message (default: the parameter name).

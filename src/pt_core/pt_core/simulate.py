@@ -35,7 +35,8 @@ def sample_time(k: int, rate_hz: float) -> float:
 
 def sample_index(t: float, rate_hz: float) -> int:
     """The sample k taken at time t (:func:`sample_time` inverted); for a duration, the
-    number of sample periods it spans, i.e. the index of the episode's last sample."""
+    number of sample periods it spans, i.e. the index of the episode's last sample.
+    """
     return int(round(t * rate_hz))
 
 

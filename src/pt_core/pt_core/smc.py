@@ -85,7 +85,7 @@ class PTSlidingMode:
     """
 
     def __init__(self, n: int, tp: float, k: float, h_a: float, h_b: float,
-                 dbar: Sequence[float], l: Sequence[float] | None = None,
+                 dbar: Sequence[float], l: Sequence[float] | None = None,  # noqa: E741
                  switch_before: float = 0.0, freeze_before: float = 0.0,
                  boundary_layer: float = 0.0, u_max: float = 0.0,
                  allow_low_gain: bool = False) -> None:
@@ -101,7 +101,7 @@ class PTSlidingMode:
                              f" got {c}")
         self.dbar = tuple(c)
         if l is None or len(l) == 0:
-            l = default_l_gains(self.n)
+            l = default_l_gains(self.n)  # noqa: E741 - Remark 6 calls them l
         lv = L.check(l, self.n)
         if self.n > 1:
             require_hurwitz("smc.l", lv[::-1], "l_1 + l_2 s + ... + l_(n-1) s^(n-2) + s^(n-1)")
@@ -137,7 +137,8 @@ class PTSlidingMode:
             mu = self.schedule.mu(t)
             z, _, dphi = self._chain.scalar(mu, x, self.k, self.h_a, self.h_b)
             s = z[-1]
-            u_raw = -self.bound(x) * self._sign(s) - dphi - self.k * mu * h_scalar(s, self.h_a, self.h_b)[0]
+            u_raw = (-self.bound(x) * self._sign(s) - dphi
+                     - self.k * mu * h_scalar(s, self.h_a, self.h_b)[0])
             phase = PHASE_PRESCRIBED
         else:
             mu = 0.0
@@ -152,7 +153,7 @@ class PTSlidingMode:
         check_state_length(x, self.n)
         c = np.asarray(self.dbar)
         dbar = c[0] + c[1:] @ np.abs(x)
-        l = np.asarray(self.l)
+        l = np.asarray(self.l)  # noqa: E741 - Remark 6 calls them l
         if self.schedule.phase(t) == PHASE_PRESCRIBED:
             mu = self.schedule.mu(t)
             z, _, dphi = self._chain.vector(mu, x, self.k, self.h_a, self.h_b)

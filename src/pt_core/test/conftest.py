@@ -205,7 +205,8 @@ class Lemma1:
     def W_bound(t, W0, a, b, kp, tp):
         """The largest W allowed by the bound at time t (inverse of g, which is increasing).
 
-        Uses log-space for large W0 (e^{aW0} overflows beyond aW0 ~ 700)."""
+        Uses log-space for large W0 (e^{aW0} overflows beyond aW0 ~ 700).
+        """
         from scipy.optimize import brentq
         out = []
         for ti in np.atleast_1d(np.asarray(t, dtype=float)):

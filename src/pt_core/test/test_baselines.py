@@ -133,7 +133,8 @@ def _song_s(n, tp, gains, t, x):
 @pytest.mark.parametrize("n", [2, 3, 4])
 def test_song_closed_loop_sliding_variable(n, seed):
     """Corrected reading: ds/dt = -k mu0 s exactly (central differences of s along the
-    closed-loop vector field); the printed reading v^+m violates it."""
+    closed-loop vector field); the printed reading v^+m violates it.
+    """
     rng = np.random.default_rng(seed + n)
     tp, k = 6.2, 1.0
     gains = [0.6] * (n - 1)

@@ -72,7 +72,8 @@ def test_example1_ntv(example_path):
 ])
 def test_example1_batch_convergence_independent_of_x0(tp, bound, example_path, seed):
     """64 initial conditions in [-3, 3]^3: all at the origin at the last sample before tp,
-    none long before.  (Much larger x0 converge late: Lemma 1, see docs/lemma1_tradeoff.md.)"""
+    none long before.  (Much larger x0 converge late: Lemma 1, see docs/lemma1_tradeoff.md.)
+    """
     cfg = _load(example_path, "example1_ntv")
     cfg.controller["tp"] = tp
     X0 = np.random.default_rng(seed).uniform(-3.0, 3.0, (3, 64))
@@ -91,7 +92,8 @@ def test_example1_batch_convergence_independent_of_x0(tp, bound, example_path, s
 
 def test_example1_guas(example_path):
     """r = 0, a = b = 0.01, k = 0.5: asymptotic (not at tp), near-exponential with rate k
-    (eigenvalues of (J - J^T) - kI: -k, -k +- i sqrt 2), and close to u = -Kx."""
+    (eigenvalues of (J - J^T) - kI: -k, -k +- i sqrt 2), and close to u = -Kx.
+    """
     cfg = _load(example_path, "example1_guas")
     tr = simulate_sampled(cfg)
     nx = np.linalg.norm(tr.x, axis=1)
@@ -115,7 +117,8 @@ def test_example1_guas(example_path):
 
 def test_song2017_baseline(example_path):
     """Shipped guard (freeze 1 s): finite, small at tp.  Without the guard the sampled loop
-    diverges (as the file's comment says) while the continuous reference converges."""
+    diverges (as the file's comment says) while the continuous reference converges.
+    """
     cfg = _load(example_path, "example1_song2017")
     tp = cfg.controller["tp"]
     tr = simulate_sampled(cfg)
@@ -198,7 +201,8 @@ def test_example3_smc(tp, ex3_runs):
 
 def test_example3_control_magnitude_trends(ex3_runs):
     """Paper: |u| increases slightly with |x1(0)| (Fig. 5, tp = 2) and as tp decreases
-    (Fig. 6, x0 = [-2, 0])."""
+    (Fig. 6, x0 = [-2, 0]).
+    """
     _, t, _, u = ex3_runs[2]
     umax2 = np.abs(u[t < 2]).max(axis=0)
     assert umax2[0] < umax2[1] < umax2[2]

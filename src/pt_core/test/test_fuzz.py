@@ -60,7 +60,8 @@ def states(n: int, max_exp: int):
 
 def times(tp: float):
     """Sample times around the singular time: below, at, just after, far after, a clock
-    jump, negative, +-inf, and anywhere in [0, 3 tp]."""
+    jump, negative, +-inf, and anywhere in [0, 3 tp].
+    """
     return st.one_of(
         st.sampled_from([0.0, tp, math.nextafter(tp, 0.0), math.nextafter(tp, math.inf),
                          tp + 1e-12, tp + 5.0, 1e9, -1.0, math.inf, -math.inf]),
@@ -218,7 +219,8 @@ bounded = st.floats(-1e6, 1e6)
 @given(st.data(), observers())
 def test_observer_step_finite_around_T(data, obs_dt):
     """Steps starting anywhere around T (before, straddling, at, after) from any estimate,
-    with bounded u and y: the estimate stays finite."""
+    with bounded u and y: the estimate stays finite.
+    """
     obs, dt = obs_dt
     T = obs.T
     t0 = data.draw(st.one_of(st.floats(0.0, 2.0 * T), st.just(T - dt / 2),

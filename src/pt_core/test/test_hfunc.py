@@ -167,7 +167,8 @@ def test_property2_monotone_and_limits(a, b):
 
 def test_property2_linear_limit():
     """h -> x as a, b -> 0: the error shrinks linearly with the scale of (a, b) (b != a) and
-    quadratically for a = b (h = tanh(a x)/a = x - a^2 x^3/3 + ...)."""
+    quadratically for a = b (h = tanh(a x)/a = x - a^2 x^3/3 + ...).
+    """
     x = np.linspace(-50.0, 50.0, 201)
     errs_ab, errs_aa = [], []
     for s in (1e-2, 1e-3, 1e-4, 1e-5):
@@ -214,7 +215,8 @@ def test_derivative_riccati_identity(x, ab):
 
     Exactly (high precision) on the definition where affordable (c|x| < 200), and on
     pt_core's doubles where 1 - a h is not a cancellation (c|x| < 20); everywhere,
-    pt_core's h' equals the cancellation-free closed form of h' at 60 digits."""
+    pt_core's h' equals the cancellation-free closed form of h' at 60 digits.
+    """
     a, b = ab
     cx = abs(x) * (a + b)
     if cx < 200:

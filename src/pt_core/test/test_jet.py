@@ -228,7 +228,8 @@ def test_closed_loop_identity_eq10(n, r, mp_ref, seed):
     dz/dt = (J - J^T) z - k mu^r H(z).
 
     dz/dt is the mpmath derivative of z(t + s, x + s f(x, u)) at s = 0 (the first-order
-    Taylor term of the exact solution through x), f the plant vector field."""
+    Taylor term of the exact solution through x), f the plant vector field.
+    """
     rng = np.random.default_rng(seed + 1000 * n + r)
     k, ha, hb, tp, t, x = _random_case(rng, n, r)
     asys = rng.uniform(-1.0, 1.0, n)
@@ -257,7 +258,8 @@ def test_closed_loop_identity_eq10(n, r, mp_ref, seed):
 
 def test_closed_loop_identity_along_simulated_solution(make_cfg):
     """Same identity along a Radau solution of Example 1's loop (a = b = 1, k = 6, tp = 6),
-    z(t) from the compiled recursion and dz/dt by central differences of the solution."""
+    z(t) from the compiled recursion and dz/dt by central differences of the solution.
+    """
     from pt_core.simulate import simulate_continuous
     n, k, tp = 3, 6.0, 6.0
     cfg = make_cfg(n, [-1.0, 0.0, 1.0], {"law": "ntv", "tp": tp, "ntv.k": k,

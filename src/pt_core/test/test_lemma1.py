@@ -78,7 +78,8 @@ def _order1_cfg(make_cfg, x0, k, a, b, tp):
 def test_order_one_bound_is_exact(x0, make_cfg, lemma1):
     """n = 1, z1 = x1 > 0: d/dt (e^{az} - e^{-bz}) = -k mu (e^{az} - e^{-bz}) exactly, so the
     bound is an equality.  For x1 < 0 the same holds for y = -x1 with a and b swapped, and
-    the (a, b) bound is then strict (Property 1, a > b)."""
+    the (a, b) bound is then strict (Property 1, a > b).
+    """
     k, a, b, tp = 2.5, 1.5, 0.5, 2.0
     tr = simulate_continuous(_order1_cfg(make_cfg, x0, k, a, b, tp), 0.99 * tp,
                              t_eval=_grid(tp, 0.99), rtol=1e-12, atol=1e-15)
@@ -100,7 +101,8 @@ def test_order_one_bound_is_exact(x0, make_cfg, lemma1):
 
 def test_predicted_time_moves_to_tp_exponentially(lemma1):
     """tp - t(W <= eps) = tp (g(eps)/g(W0))^{1/k'} ~ tp g(eps)^{1/k'} e^{-a W0/k'}:
-    closed form vs numerical inversion of the bound."""
+    closed form vs numerical inversion of the bound.
+    """
     a, b, k, n, tp, eps = 1.0, 1.0, 6.0, 3, 6.0, 1e-3
     kp = k / n
     W0s = np.array([10.0, 20.0, 40.0, 80.0])
@@ -148,7 +150,8 @@ def test_order_one_convergence_time_measured(make_cfg, lemma1):
 
 def test_example1_large_x0_converges_late(make_cfg, lemma1):
     """a = b = 1 (Example 1): the measured time at which W <= eps moves towards tp as x0
-    grows, is never later than Lemma 1 predicts, and ||x(0.99 tp)|| grows with x0."""
+    grows, is never later than Lemma 1 predicts, and ||x(0.99 tp)|| grows with x0.
+    """
     n, k, a, tp, eps = 3, 6.0, 1.0, 6.0, 1e-4
     te = _grid(tp, 0.9995, 400)
     t_meas, t_pred, n99 = [], [], []
@@ -171,7 +174,8 @@ def test_example1_large_x0_converges_late(make_cfg, lemma1):
 def test_bounded_h_does_not_bound_u():
     """The bound 1/a caps Gamma = k mu H(z) only: for x0 = [0, 0, x3] (Example 1's law,
     n = 3) u = -2 k mu x3 - k mu h(x3) exactly, so |u| >= 2 k mu |x3| for every a, whereas
-    for x0 = [x1, 0, 0] a larger a does shrink u(0) (Remark 4)."""
+    for x0 = [x1, 0, 0] a larger a does shrink u(0) (Remark 4).
+    """
     from pt_core.hfunc import h_scalar
     from pt_core.ntv import NTVStateFeedback
     k, tp, t = 6.0, 6.0, 0.0

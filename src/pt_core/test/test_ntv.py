@@ -91,7 +91,8 @@ def test_sampled_loop_converges_to_reference(n, scale, make_cfg, rate_variant, l
     extrapolation: err(1 kHz) ~ 2 err(2 kHz) ~ 4 err(4 kHz), and the extrapolated value
     (8 x_4k - 6 x_2k + x_1k) / 3, which removes the Ts and Ts^2 terms, agrees with the
     reference to 1e-6 (relative to max ||x||, at least 1); measured 5e-11 (n = 2) to 3e-8
-    (n = 6), bounded per n below."""
+    (n = 6), bounded per n below.
+    """
     rng = np.random.default_rng(seed + 17 * n + int(math.log10(scale) + 5))
     x0 = _x0(n, scale, rng)
     k = 2.0 * n + 2.0
@@ -237,7 +238,8 @@ def test_guard_finite_everywhere(law_name, sb, fb, seed):
 @pytest.mark.parametrize("law_name", ["ntv", "smc", "song2017"])
 def test_guard_switch_time_and_freeze(law_name, seed):
     """Phase switches exactly at tp - switch_before; mu is 1/(tp - t) until tp - freeze_before,
-    then capped at 1/freeze_before, and the law is then evaluated as at tp - freeze_before."""
+    then capped at 1/freeze_before, and the law is then evaluated as at tp - freeze_before.
+    """
     tp, sb, fb = 2.0, 0.004, 0.02
     law = _laws(sb, fb, tp)[law_name]
     x = tuple(np.random.default_rng(seed).uniform(-0.1, 0.1, law.n))

@@ -215,7 +215,8 @@ def test_corrected_paper_recursion_equals_closed_form(n):
 @pytest.mark.parametrize("n", [2, 3, 4])
 def test_corrected_paper_recursion_symbolic(n):
     """Same, with symbolic t, T, m0, r (exact equality; n = 5 also holds but
-    takes ~20 s in sympy, so it is covered numerically above)."""
+    takes ~20 s in sympy, so it is covered numerically above).
+    """
     t, T = sp.symbols("t T", positive=True)
     m0 = sp.Symbol("m0", positive=True, integer=True)
     rs = sp.symbols(f"r1:{n + 1}")
@@ -234,7 +235,8 @@ def test_corrected_paper_recursion_symbolic(n):
 def test_literal_paper_recursion_differs_for_n_ge_3():
     """Errata 3: the printed mu1^(n-j) agrees for n = 2 only, and for n = 4, 5
     its frozen error matrix J - g e1^T is unstable at t = 0.9 T; integrated,
-    the n = 4 error grows beyond 1e6 before 0.99 T.  Hence not implemented."""
+    the n = 4 error grows beyond 1e6 before 0.99 T.  Hence not implemented.
+    """
     T, m0 = 1.0, 1
     for n in (2, 3, 4, 5):
         r = hurwitz_r(-np.ones(n))
@@ -268,7 +270,8 @@ def test_literal_paper_recursion_differs_for_n_ge_3():
 
 def test_frozen_rates_are_laguerre_zeros():
     """For large delta the frozen error matrix J - g e1^T has eigenvalues
-    -delta x_k + O(1), x_k the zeros of the generalized Laguerre L_n^(m0)."""
+    -delta x_k + O(1), x_k the zeros of the generalized Laguerre L_n^(m0).
+    """
     from scipy.special import roots_genlaguerre
     for n in range(1, 7):
         for m0 in (1, 3, 6):
@@ -286,7 +289,8 @@ def test_frozen_rates_are_laguerre_zeros():
 
 def test_frozen_eigenvalues_hurwitz_before_T():
     """The gains frozen at any t < T give a Hurwitz error matrix (checked on
-    a grid for n = 1..6; proven only for large delta, see the Laguerre test)."""
+    a grid for n = 1..6; proven only for large delta, see the Laguerre test).
+    """
     rng = np.random.default_rng(11)
     for n in range(1, 7):
         for m0 in (1, 2, 5):
@@ -512,7 +516,8 @@ def test_reset_and_properties():
 
 def run_example2(dt=1e-3, t_end=6.0, **kw):
     """Example 2's observer (a = 0, c = e1, r = [1, 1], m0 = 3, T = 4, xhat0 = 0)
-    on the exact plant x1 = 4 - 3t, x2 = -3 (u = 0), sampled at 1/dt."""
+    on the exact plant x1 = 4 - 3t, x2 = -3 (u = 0), sampled at 1/dt.
+    """
     obs = make(**kw)
     N = int(round(t_end / dt))
     errs = np.empty(N + 1)
@@ -570,7 +575,8 @@ def test_step_guard_needed_for_sampled_data():
     """Without a guard the last samples before T amplify the interpolation
     error of y (measured: 2.6e18 at T); freeze_before = 10 samples fixes it
     (measured 2.7e-6 linear hold, 5.1e-3 zero hold), and so does switch_before
-    = 10 samples (2.2e-6)."""
+    = 10 samples (2.2e-6).
+    """
     k_T = 3999  # estimate at t = 4.0
     guarded = run_damped(0.01, 0.0, "linear")
     assert guarded[k_T] < 1e-5            # measured 2.7e-6

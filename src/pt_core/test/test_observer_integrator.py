@@ -51,7 +51,8 @@ def y_of(t: float) -> float:
 
 def reference_xi(xi0, t0: float, dt: float, pieces) -> np.ndarray:
     """eq. (30) over [t0, t0 + dt] by solve_ivp, one call per ``(ta, tb, gains)`` piece,
-    y linear between y(t0) and y(t0 + dt)."""
+    y linear between y(t0) and y(t0 + dt).
+    """
     y0, y1 = y_of(t0), y_of(t0 + dt)
     b_xi, d_xi = C[::-1], A_SYS[::-1]
     s = np.array(xi0, dtype=float)
@@ -76,7 +77,8 @@ def observer_step(t0: float, dt: float, xhat0, **kw) -> tuple[np.ndarray, np.nda
 def test_step_away_from_T_is_fourth_order_against_solve_ivp():
     """A step well before T with time-varying gains and output: the error against the
     reference falls by ~16 per halving of the sub-step (RK4), so every stage is taken at
-    the right time with the right interpolated y."""
+    the right time with the right interpolated y.
+    """
     t0, dt = 1.0, 0.2
     xhat0 = plant_x(t0) + np.array([0.5, -0.8])
     errs = []
@@ -121,7 +123,8 @@ def test_step_straddling_the_switch_matches_the_split_reference(switch_before, t
     same interval integrated by solve_ivp up to the switch with the prescribed-time gains
     and after it with the after-T gains.  Every RK4 stage of a sub-step that ends at the
     switch must use the prescribed-time gains (their limit at the switch, not the after-T
-    gains): with the after-T gains in its last stages the error is 5e-5, not 5e-9."""
+    gains): with the after-T gains in its last stages the error is 5e-5, not 5e-9.
+    """
     t_sw = T - switch_before
     xhat0 = plant_x(t0) + np.array([0.01, -0.02])
     before, after = observer_step(t0, DT, xhat0, freeze_before=FREEZE,
@@ -137,7 +140,8 @@ def test_step_straddling_the_switch_matches_the_split_reference(switch_before, t
 def test_switch_inside_a_sub_step_takes_effect_at_its_end():
     """t_switch strictly inside a sub-step: that sub-step keeps the prescribed-time gains
     in all its stages (the switch happens on a sub-step boundary, observer.step), so the
-    reference switches at the end of that sub-step."""
+    reference switches at the end of that sub-step.
+    """
     switch_before, substeps = 2.0**-7, 4
     t_sw = T - switch_before
     t0 = t_sw - DT * 3 / 16                      # t_switch 3/4 into the first sub-step

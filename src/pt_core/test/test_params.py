@@ -1,5 +1,6 @@
 """Parameters: the ROS parameter files, types and ranges, cross-node rules, and every
-invalid setting raising ValueError naming the parameter and the rule."""
+invalid setting raising ValueError naming the parameter and the rule.
+"""
 
 from __future__ import annotations
 

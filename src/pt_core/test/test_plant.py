@@ -25,7 +25,8 @@ def _chain_exact(x0, u, dt):
 @pytest.mark.parametrize("substeps", [1, 3])
 def test_rk4_exact_for_chain_up_to_order4(n, substeps, seed):
     """RK4 reproduces polynomials of degree <= 4 exactly: the chain's solution with constant
-    u has degree n, so the step is exact up to round-off for n <= 4."""
+    u has degree n, so the step is exact up to round-off for n <= 4.
+    """
     rng = np.random.default_rng(seed + n)
     plant = CanonicalPlant([0.0] * n, substeps=substeps)
     for _ in range(5):
@@ -118,7 +119,8 @@ def test_rhs_batch_and_disturbance_enters_last_equation(seed):
 
 def test_example3_disturbance_formula_and_bound(seed):
     """F = 0.03 x1 + 0.01 sin(x2) + 0.02 sin(2t), and |F| <= dbar = 0.03 (|x1| + 1)
-    (Theorem 3's condition, errata 9: on |F|)."""
+    (Theorem 3's condition, errata 9: on |F|).
+    """
     rng = np.random.default_rng(seed)
     d = Disturbance("example3")
     for _ in range(200):
@@ -214,7 +216,8 @@ _DISTURBANCES = [
 def test_one_state_fast_path_matches_the_numpy_batch_path(n, dist, seed):
     """step() of one state runs on plain floats, of a batch on numpy: two implementations of
     the same RK4 that must agree to round-off for any a, disturbance and substeps
-    (example3 needs n >= 2)."""
+    (example3 needs n >= 2).
+    """
     d = _DISTURBANCES[dist]
     rng = np.random.default_rng(seed + 10 * n + dist)
     for substeps in (1, 4):
@@ -245,7 +248,8 @@ def test_fast_path_is_bit_identical_for_the_chain(seed):
 
 class _Ramp(Disturbance):
     """d(x, t) = slope * t: a ramp entering the last equation (test-only, like the shipped
-    kinds it provides both the numpy and the plain-float evaluation)."""
+    kinds it provides both the numpy and the plain-float evaluation).
+    """
 
     def __init__(self, slope: float) -> None:
         super().__init__("sinusoids", [0.0], [0.0], [0.0])   # any kind but "none"
@@ -270,7 +274,8 @@ _A_TV = np.array([-4.0, 1.0, -2.0])
 
 def _solve_ivp_reference(a, d_of_t, x0, u, t0, t1):
     """x_i' = x_{i+1}, x_n' = a.x + u + d(t), written out here (not the plant's rhs),
-    integrated by DOP853 at rtol 1e-11."""
+    integrated by DOP853 at rtol 1e-11.
+    """
     from scipy.integrate import solve_ivp
 
     def f(t, x):
@@ -287,7 +292,8 @@ def test_rk4_with_time_varying_disturbance_is_fourth_order_against_solve_ivp(kin
     or d = c t the step over [t0, t0 + dt] must follow solve_ivp with RK4's 4th order
     (error / 16 per halving of the sub-step) on both code paths.  A stage taken at the
     wrong time (e.g. k4 at t + h/2) drops the error to 2nd order and leaves a 1e-4 error
-    at 8 sub-steps."""
+    at 8 sub-steps.
+    """
     make_d, d_of_t = _TIME_VARYING[kind]
     X0 = np.array([[0.5, -1.0, 1.5], [-0.3, 0.2, 0.0], [0.8, 0.4, -1.0]])   # (n, N)
     U = np.array([0.7, -1.2, 0.0])

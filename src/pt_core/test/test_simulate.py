@@ -18,7 +18,8 @@ EX1 = {"law": "ntv", "tp": 1.0, "ntv.k": 6.0, "guard.freeze_before": 0.01}
 
 def test_sampled_loop_is_zoh_with_the_plant_step(make_cfg):
     """Replaying the recorded controls through the plant reproduces the states exactly, and
-    u_k is the law evaluated at (t_k, x_k)."""
+    u_k is the law evaluated at (t_k, x_k).
+    """
     cfg = make_cfg(3, [-1.0, 0.0, 1.0], EX1, rate_hz=200.0, duration=1.5,
                    plant={"disturbance.type": "sinusoids", "disturbance.amplitudes": [0.1],
                           "disturbance.frequencies": [2.0], "disturbance.phases": [0.3]})
@@ -177,7 +178,8 @@ def test_sample_index_of_the_duration_is_the_last_sample(make_cfg, rate):
 
 def test_a_parameter_change_at_sample_j_acts_from_u_j_on(example_path):
     """``changes={j: ...}`` is what ``ros2 param set`` does to the nodes: samples before j are
-    the unchanged run's, and from j on the controller is the changed law."""
+    the unchanged run's, and from j on the controller is the changed law.
+    """
     from pt_core.ntv import NTVStateFeedback
     cfg = ClosedLoopConfig.from_file(example_path("example1_ntv"))
     base = simulate_sampled(cfg, duration=3.0)

@@ -44,7 +44,8 @@ def test_surface_is_xn_plus_phi_n_minus_1(n, mp_ref, seed):
 def test_sliding_dynamics_theorem3(n, mp_ref, seed):
     """ds/dt along the closed loop (u from the law, F = Example 3's disturbance for n = 2,
     a sinusoid otherwise) equals -dbar sign(s) - k mu h(s) + F; mpmath derivative of
-    s(t + e, x + e f(x, u, t))."""
+    s(t + e, x + e f(x, u, t)).
+    """
     rng = np.random.default_rng(seed + 7 * n)
     tp, k, a, b = 2.0, n + 1.0, 1.0, 0.5
     dbar = [0.05, 0.03] + [0.01] * (n - 1)
@@ -77,10 +78,11 @@ def test_sliding_dynamics_theorem3(n, mp_ref, seed):
 
 def test_remark6_post_tp_law(seed):
     """After tp: s = x_n + sum l_i x_i, u = -dbar sign(s) - sum l_i x_{i+1}, hence
-    ds/dt = -dbar sign(s) + F (exact: s is linear in x)."""
+    ds/dt = -dbar sign(s) + F (exact: s is linear in x).
+    """
     rng = np.random.default_rng(seed)
     n, tp = 3, 2.0
-    l = [2.0, 3.0]                              # s^2 + 3 s + 2 = (s + 1)(s + 2)
+    l = [2.0, 3.0]  # noqa: E741 - s^2 + 3 s + 2 = (s + 1)(s + 2)
     law = _law(n, tp, l=l, dbar=[0.05, 0.1, 0.0, 0.2])
     for t in (tp, tp + 0.5, 50.0):
         x = rng.uniform(-1, 1, n)
@@ -129,7 +131,7 @@ def test_default_l_is_binomial_and_hurwitz():
     assert default_l_gains(2) == [1.0]
     assert default_l_gains(4) == [1.0, 3.0, 3.0]      # (s + 1)^3
     for n in range(2, 8):
-        l = default_l_gains(n)
+        l = default_l_gains(n)  # noqa: E741 - Remark 6 calls them l
         roots = np.roots([1.0] + l[::-1])
         # a root of multiplicity n - 1 <= 6: np.roots resolves it to ~eps^(1/6); measured 3.4e-3
         np.testing.assert_allclose(roots, -1.0, atol=1e-2)

@@ -49,7 +49,8 @@ WALL = Clock(clock_type=ClockType.STEADY_TIME)
 def refuse_bad_transitions(node) -> None:
     """Answer a transition the current state does not have with ``success: false`` and a
     warning naming it, instead of rclpy's exception in the service callback (which logs
-    FATAL and leaves the caller without an answer)."""
+    FATAL and leaves the caller without an answer).
+    """
     for srv in node.services:
         if srv.srv_type is ChangeState:
             inner = srv.callback
@@ -113,7 +114,8 @@ class ManagedNode(LifecycleNode):
 
     def stop(self) -> None:
         """Stop working (``deactivate``, and before ``cleanup`` / ``shutdown`` of an active
-        node)."""
+        node).
+        """
 
     def on_params(self, values: dict, built: Any) -> None:
         """Use accepted parameter changes (configured nodes only)."""
@@ -125,7 +127,8 @@ class ManagedNode(LifecycleNode):
     # -- interfaces that configure creates and cleanup destroys ----------------------------
     def managed_publisher(self, topic: str, labels, qos, watch: bool = True) -> ArrayPublisher:
         """An :class:`ArrayPublisher` on a lifecycle publisher (publishes only when active);
-        ``watch``: nobody else may publish this topic (:class:`GraphWatch`)."""
+        ``watch``: nobody else may publish this topic (:class:`GraphWatch`).
+        """
         pub = ArrayPublisher(self, topic, labels, qos, lifecycle=True)
         self._entities.append(("lifecycle_publisher", pub.publisher))
         if watch:
@@ -134,7 +137,8 @@ class ManagedNode(LifecycleNode):
 
     def managed_input(self, topic: str, callback, qos) -> InputGuard:
         """A subscription of an input topic whose callback runs only while the node is active
-        and the topic has no more publishers than ``expected_publishers``."""
+        and the topic has no more publishers than ``expected_publishers``.
+        """
         guard = InputGuard(self, self.health, self.resolve_topic_name(topic),
                            self.params.deployment["expected_publishers"])
 

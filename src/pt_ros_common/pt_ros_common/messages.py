@@ -68,7 +68,8 @@ class ArrayPublisher:
         the node is active.
     """
 
-    def __init__(self, node, topic: str, labels: Sequence[str], qos, lifecycle: bool = False) -> None:
+    def __init__(self, node, topic: str, labels: Sequence[str], qos,
+                 lifecycle: bool = False) -> None:
         self.labels = list(labels)
         create = node.create_lifecycle_publisher if lifecycle else node.create_publisher
         self.publisher = create(Float64MultiArray, topic, qos)

@@ -52,7 +52,8 @@ def make_executor(kind: str, context=None):
 
 def spin_until_stopped(executor, node, context=None) -> None:
     """Spin until a stop signal or shutdown; an exception from a callback is logged, never
-    fatal (a node must not die from what another node sends)."""
+    fatal (a node must not die from what another node sends).
+    """
     last_log = -1e9
     errors = 0
     while not signals.STOP and rclpy.ok(context=context):

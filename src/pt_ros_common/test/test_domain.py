@@ -1,5 +1,6 @@
 """reserve_domain: a domain held by one process is never handed to another; a domain with
-foreign nodes on it is skipped, and a user-given one is kept but warned about."""
+foreign nodes on it is skipped, and a user-given one is kept but warned about.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """NodeParameters: every spec declared with its descriptor, bad start-up values recorded
-(never fatal at declaration), on-set validates only, post-set applies (in-process nodes)."""
+(never fatal at declaration), on-set validates only, post-set applies (in-process nodes).
+"""
 
 import pytest
 import rclpy
