@@ -27,7 +27,8 @@ EXAMPLES = {"1": "example1_ntv", "2": "example2_output_feedback", "3": "example3
 
 def _unique(arr):
     """Samples by time (first copy; a lockstep re-send and the deactivation u = 0 repeat a
-    time) and a check that a repeated state sample is the same sample."""
+    time) and a check that a repeated state sample is the same sample.
+    """
     t, idx = np.unique(arr.t, return_index=True)
     return t, arr.data[idx, 1:]
 
@@ -97,7 +98,8 @@ def _long_example1(ros, tp: float = 20.0):
 
 def _t_now(cli) -> float:
     """The plant's sample time now: the first sample of a new (volatile) subscription, which
-    gets nothing of the backlog a busy probe may still hold."""
+    gets nothing of the backlog a busy probe may still hold.
+    """
     fresh = cli.ros.collect("/plant/status")
     cli.ros.spin_until(lambda: len(fresh) > 0, 30.0, "a fresh status sample")
     t = fresh[0].data[0]
@@ -179,9 +181,14 @@ def test_topic_echo_shows_the_layout_and_node_list_the_launched_nodes(cli):
     wait_status(cli.ros, status, lambda d: d[0] > 0.1, 120.0, "the episode to start")
     echo = cli.run("topic", "echo", "--once", "/state")
     assert "label: t,x1,x2,x3" in echo.stdout, echo.stdout + echo.stderr
-    nodes = cli.run("node", "list").stdout.split()
-    ours = sorted(n for n in nodes if n != "/test_probe")
-    assert ours == ["/controller", "/plant", "/record_node"], nodes   # the manager has left
+    want = ["/controller", "/plant", "/record_node"]   # the lifecycle manager has left
+    for _ in range(5):   # a fresh daemon needs a moment to see every node
+        nodes = cli.run("node", "list").stdout.split()
+        ours = sorted(n for n in nodes if n != "/test_probe")
+        if ours == want:
+            break
+        time.sleep(1.0)
+    assert ours == want, nodes
     listed = cli.run("param", "list", "/controller").stdout
     assert "ntv.k" in listed and "smc." not in listed and "managed" in listed
     described = cli.run("param", "describe", "/controller", "ntv.k").stdout
@@ -273,7 +280,8 @@ def test_sigint_at_any_moment_ends_everything_cleanly(cli):
 
     The moments count from the launch's first line: before it, ``ros2`` itself is still
     loading its Python modules, and a Ctrl-C there gives upstream ros2cli's
-    KeyboardInterrupt traceback (outside this project; the same on a Jazzy install)."""
+    KeyboardInterrupt traceback (outside this project; the same on a Jazzy install).
+    """
     params = derived_params(CONFIG / "example1_ntv.yaml", cli.ros.tmp / "short.yaml",
                             plant={"duration": 3.0}, controller={"tp": 2.0})
     rng = random.Random(20261216)

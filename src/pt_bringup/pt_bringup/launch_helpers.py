@@ -61,7 +61,6 @@ def _nodes(context):
 
     from pt_bringup.examples import resolve_config
     from pt_core.config import ClosedLoopConfig
-    from pt_ros_common.signals import blocked_start_prefix
 
     def arg(name: str) -> str:
         return LaunchConfiguration(name).perform(context).strip()
@@ -84,7 +83,7 @@ def _nodes(context):
     nodes: dict[str, Node] = {}
 
     def node(pkg: str, exe: str, name: str, **kw) -> None:
-        nodes[name] = Node(package=pkg, executable=exe, name=name, **common, **kw)
+        nodes[name] = Node(package=pkg, executable=exe, name=name, exec_name=exe, **common, **kw)
 
     if record:
         bag = arg("bag") or _dt.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
@@ -96,13 +95,71 @@ def _nodes(context):
     node("pt_plant_sim", "plant_node", "plant", parameters=[str(params), overrides])
     order = [n for n in ("record_node", "observer", "controller", "plant") if n in nodes]
     manager = Node(package="pt_bringup", executable="lifecycle_manager",
-                   name="lifecycle_manager", **common,
+                   name="lifecycle_manager", exec_name="lifecycle_manager", **common,
                    parameters=[{"configure": list(nodes), "activate": order}])
     actions: list = list(nodes.values()) + [manager]
     for name, action in [*nodes.items(), ("lifecycle_manager", manager)]:
         actions.append(RegisterEventHandler(OnProcessExit(
             target_action=action, on_exit=lambda event, ctx, name=name: _exited(name, event, ctx))))
     return actions
+
+
+def blocked_start_prefix() -> str:
+    """``env --block-signal=INT --block-signal=TERM`` (GNU coreutils >= 8.31, as on Ubuntu
+    24.04 and Debian 12): a node started with it has those signals blocked until its handler
+    is in place (:mod:`pt_ros_common.signals`), so a Ctrl-C during its start-up is delivered
+    to that handler instead of being Python's KeyboardInterrupt; ``""`` where ``env`` does
+    not know the option.
+    """
+    import subprocess
+    prefix = ["env", "--block-signal=INT", "--block-signal=TERM"]
+    try:
+        ok = subprocess.run(prefix + ["true"], capture_output=True, timeout=10).returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        ok = False
+    return " ".join(prefix) if ok else ""
+
+
+#: Seconds after the launch's shutdown began at which a child still running gets a SIGINT.
+STRAGGLER_DELAY_S = 1.0
+
+
+def _children(pid: int) -> list[int]:
+    """Pids of the running processes whose parent is ``pid`` (from /proc)."""
+    import os
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if fields[0] != "Z" and int(fields[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def _signal_stragglers(event, context) -> None:
+    """On shutdown: SIGINT, after :data:`STRAGGLER_DELAY_S`, to every child still running.
+
+    launch 3.4.3 defers the shutdown of a process it is starting at that very moment until
+    the process's start event, which is then never handled: that node gets no SIGINT and the
+    launch waits for it for ever.  A node that did get one ignores the second.
+    """
+    import os
+    import signal
+    import threading
+
+    def later() -> None:
+        for pid in _children(os.getpid()):
+            try:
+                os.kill(pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    timer = threading.Timer(STRAGGLER_DELAY_S, later)
+    timer.daemon = True   # the launch does not wait for it once every process has ended
+    timer.start()
 
 
 def _exited(name: str, event, context) -> None:
@@ -113,11 +170,15 @@ def _exited(name: str, event, context) -> None:
 
 def pt_control_launch(**defaults: str):
     """The ``LaunchDescription`` of ``pt_control.launch.py`` (``defaults`` change the
-    arguments' defaults: the ``exampleN.launch.py`` aliases pass ``example``)."""
+    arguments' defaults: the ``exampleN.launch.py`` aliases pass ``example``).
+    """
     from launch import LaunchDescription
-    from launch.actions import DeclareLaunchArgument, OpaqueFunction
+    from launch.actions import DeclareLaunchArgument, OpaqueFunction, RegisterEventHandler
+    from launch.event_handlers import OnShutdown
 
     declared = [DeclareLaunchArgument(name, default_value=defaults.get(name, default),
                                       description=text)
                 for name, (default, text) in ARGUMENTS.items()]
-    return LaunchDescription(declared + [OpaqueFunction(function=_nodes)])
+    # first of all: whenever the shutdown comes, no child of the launch is left behind
+    guard = RegisterEventHandler(OnShutdown(on_shutdown=_signal_stragglers))
+    return LaunchDescription([guard] + declared + [OpaqueFunction(function=_nodes)])

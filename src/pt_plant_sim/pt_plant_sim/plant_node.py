@@ -200,7 +200,8 @@ class PlantNode(ManagedNode):
 
     def _ready(self) -> bool:
         """Whether the episode may start: armed, a controller and a consumer on the graph,
-        and every subscriber matched (or :data:`MATCH_WAIT_S` waited for that)."""
+        and every subscriber matched (or :data:`MATCH_WAIT_S` waited for that).
+        """
         if not self.armed:
             return False
         n_state = self.count_subscribers(self.resolve_topic_name("state"))

@@ -10,9 +10,12 @@ is seen the same way, so Ctrl-C at any moment ends with exit 0 and no traceback.
 
 Before this module runs, the interpreter is still starting (about 0.1-0.3 s) and a SIGINT
 would be Python's KeyboardInterrupt.  A launcher closes that window by starting the node
-with SIGINT and SIGTERM *blocked* (:func:`blocked_start_prefix`, the launch file's prefix):
-a blocked signal stays pending across ``exec``, and :func:`install` unblocks them once its
-handler is in place, so the signal is delivered to it then.
+with SIGINT and SIGTERM *blocked* (the launch file's prefix
+``env --block-signal=INT --block-signal=TERM``): a blocked signal stays pending across
+``exec``, and :func:`install` unblocks them once its handler is in place, so the signal is
+delivered to it then.
+
+Only node processes import this module: importing it takes over the process's SIGINT.
 """
 
 from __future__ import annotations
@@ -20,27 +23,12 @@ from __future__ import annotations
 import os
 import signal
 
-__all__ = ["STOP", "StopFlag", "install", "ignore_from_now_on", "blocked_start_prefix",
-           "end_with_parent"]
+__all__ = ["STOP", "StopFlag", "install", "ignore_from_now_on", "end_with_parent"]
 
 #: The parent when this module was imported (the launch, for a launched node).
 _PARENT = os.getppid()
 
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
-_PREFIX = "env --block-signal=INT --block-signal=TERM"
-
-
-def blocked_start_prefix() -> str:
-    """``env --block-signal=INT --block-signal=TERM`` (GNU coreutils >= 8.31, as on Ubuntu
-    24.04 and Debian 12): a command prefix that starts a process with those signals blocked;
-    ``""`` where ``env`` does not know the option."""
-    import subprocess
-    try:
-        ok = subprocess.run(_PREFIX.split() + ["true"], capture_output=True,
-                            timeout=10).returncode == 0
-    except (OSError, subprocess.SubprocessError):
-        ok = False
-    return _PREFIX if ok else ""
 
 
 class StopFlag:
@@ -62,7 +50,6 @@ class StopFlag:
         if self.signal is None:
             self.signal = signum
         if not self._running:
-            import os
             os._exit(0)
 
     def __bool__(self) -> bool:
