@@ -67,7 +67,8 @@ from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
-from pt_ros_common.lifecycle import refuse_bad_transitions  # noqa: E402
+from pt_ros_common.health import Health  # noqa: E402
+from pt_ros_common.lifecycle import WALL, refuse_bad_transitions  # noqa: E402
 
 from pt_bag.bag_io import jazzy_typestore  # noqa: E402
 from pt_bag.bag_writer import STORAGE_PLUGINS, BagWriter, qos_from_rclpy  # noqa: E402
@@ -132,6 +133,8 @@ class RecordNode(LifecycleNode):
         self.configure_error = ""
         self.state_label = "unconfigured"
         refuse_bad_transitions(self)
+        self.health = Health(self, self._diag_values)
+        self.create_timer(1.0, self.health.publish, clock=WALL)
 
     # -------------------------------------------------------------- lifecycle
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -197,7 +200,8 @@ class RecordNode(LifecycleNode):
                    for name, sub in self._subs.items()):
                 return
             time.sleep(0.01)
-        late = [n for n, s in self._subs.items() if s.get_publisher_count() < self.count_publishers(n)]
+        late = [n for n, s in self._subs.items()
+                if s.get_publisher_count() < self.count_publishers(n)]
         self.get_logger().warning(f"not matched with every publisher after {self.match_timeout}"
                                   f" s: {late}; recording anyway")
 
@@ -255,6 +259,15 @@ class RecordNode(LifecycleNode):
                 self.get_logger().error(f"failed to write a message of {topic}: {exc}")
 
     # ---------------------------------------------------------------- summary
+    def _diag_values(self) -> list[tuple[str, Any]]:
+        """``/diagnostics``: the state, the bag, and how many messages of each topic it has
+        (the demo waits on these before it stops the recorder).
+        """
+        counts = self._writer.counts if self._writer else {}
+        return ([("lifecycle", self.state_label), ("bag", str(self._writer.path) if self._writer
+                                                    else ""), ("write_errors", self._write_errors)]
+                + [(f"recorded.{name}", n) for name, n in sorted(counts.items())])
+
     @property
     def message_count(self) -> int:
         """Messages written so far."""

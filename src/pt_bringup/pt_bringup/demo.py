@@ -7,12 +7,18 @@
 
 starts ``record_node``, ``controller_node`` (and ``observer_node`` for output
 feedback) and ``plant_node`` from the install tree, each in its own process on
-a private ROS domain (localhost discovery), runs one lockstep episode, stops
-the recorder, and writes into ``runs/<timestamp>-<example>/``: the bag
-(``bag/``), the PNG figures, ``metrics.json`` and ``trajectory.csv``.  It
-prints the metrics table, and checks the recorded control sequence against
-pt_core's sampled-data simulation of the same parameter file (exit code 1 when a sample is
-missing or a control differs by more than 1e-12 relative).
+a ROS domain reserved for the run (:mod:`pt_ros_common.domain`; localhost discovery),
+activates the recorder once the nodes publish (it returns matched with every publisher),
+runs one lockstep episode, waits until the recorder's ``/diagnostics`` count every sample,
+stops it, and writes into ``runs/<timestamp>-<example>/``: the bag (``bag/``), the PNG
+figures, ``metrics.json`` and ``trajectory.csv``.  It prints the metrics table.
+
+Exit code 1, naming the check, when: a recorded value is NaN or Inf; in lockstep, a sample
+of pt_core's sampled-data simulation of the same file is missing or a control differs by
+more than 1e-12 relative; in real time, fewer than ``--min-matched`` of the samples have a
+control of their own; the recorder does not get every sample; a node reports a foreign
+publisher or a duplicate node name (another graph on the domain).  Exit code 2 for a bad
+parameter file.
 """
 
 from __future__ import annotations
@@ -80,14 +86,37 @@ def _wait(node, executor, cond, timeout: float, what: str, procs: _Processes) ->
         executor.spin_once(timeout_sec=0.05)
 
 
+def _statuses(msgs, key_prefix: str = "pt_control: "):
+    """``{node: {key: value}}`` of the latest pt_control statuses on /diagnostics."""
+    latest: dict[str, dict[str, str]] = {}
+    for arr in msgs:
+        for st in arr.status:
+            if st.name.startswith(key_prefix):
+                latest[st.name[len(key_prefix):]] = {kv.key: kv.value for kv in st.values}
+    return latest
+
+
+def intrusions(msgs) -> list[str]:
+    """The pt_control nodes whose /diagnostics counted a foreign publisher or a duplicate name."""
+    found = []
+    for name, values in _statuses(msgs).items():
+        for event in ("foreign_publisher", "duplicate_node_name"):
+            if int(values.get(f"events.{event}", "0")) > 0:
+                found.append(f"{name}: {event}")
+    return sorted(found)
+
+
 def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
                timeout: float) -> Path:
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64MultiArray
     from std_srvs.srv import Trigger
 
+    from pt_bringup.lifecycle_manager import Refused, bring_up
     from pt_ros_common.domain import reserve_domain
+    from pt_ros_common.qos import STATUS_QOS
 
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -108,37 +137,55 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     status: list = []
+    diagnostics: list = []
     node.create_subscription(Float64MultiArray, "/plant/status", status.append, 100)
+    node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, STATUS_QOS)
+    recorded = ["/state", "/control"] + (["/state_estimate"] if uses_observer else [])
     try:
         print(f"demo: ROS_DOMAIN_ID={domain}, localhost discovery, logs in {out}")
-        procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag)])
+        procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag),
+                                    "--ros-args", "-p", "managed:=true"])
         ros = ["--ros-args", "--params-file", str(params), *mode]
         procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
         if uses_observer:
             procs.start("observer", [_exe("pt_observer", "observer_node"), *ros])
         procs.start("plant", [_exe("pt_plant_sim", "plant_node"), *ros,
                               "-p", "autostart:=false"])
-
-        def recorder_ready() -> bool:
-            topics = ["state", "control"] + (["state_estimate"] if uses_observer else [])
-            return all(any(i.node_name == "record_node"
-                           for i in node.get_subscriptions_info_by_topic("/" + t))
-                       and node.count_publishers("/" + t) > 0 for t in topics)
-
-        _wait(node, executor, recorder_ready, 60.0, "the recorder and nodes to connect", procs)
-        time.sleep(1.0)  # let the recorder's readers match every writer
+        _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in recorded),
+              60.0, "the nodes to publish their topics", procs)
+        try:   # the recorder's activation returns once it is matched with every publisher
+            bring_up(node, executor, ["record_node"], ["record_node"], 60.0)
+        except Refused as exc:
+            raise RuntimeError(f"the recorder did not start: {exc}") from None
         cli = node.create_client(Trigger, "/plant/reset")
         _wait(node, executor, cli.service_is_ready, 30.0, "/plant/reset", procs)
         fut = cli.call_async(Trigger.Request())
         _wait(node, executor, fut.done, 30.0, "the plant to start", procs)
         t0 = time.monotonic()
-        _wait(node, executor, lambda: bool(status) and status[-1].data[2] == 1.0, timeout,
-              "the episode to finish", procs)
+        _wait(node, executor, lambda: (bool(status) and status[-1].data[2] == 1.0)
+              or bool(intrusions(diagnostics)), timeout, "the episode to finish", procs)
+        bad = intrusions(diagnostics)
+        if bad:   # a held loop would never finish: say why at once
+            raise RuntimeError(f"another publisher or node joined this run's graph: {bad}")
         elapsed = time.monotonic() - t0
         steps = int(status[-1].data[1])
         print(f"demo: episode of {steps} samples in {elapsed:.1f} s wall "
               f"({steps / max(elapsed, 1e-9):.0f} samples/s)")
-        time.sleep(1.0)  # last messages reach the recorder
+        need = {"/state": steps + 1} if realtime else {t: steps + 1 for t in recorded}
+
+        def all_recorded() -> bool:
+            rec = _statuses(diagnostics).get("/record_node", {})
+            return all(int(rec.get(f"recorded.{t}", "0")) >= n for t, n in need.items())
+        try:
+            _wait(node, executor, all_recorded, 60.0, "the recorder to have every sample", procs)
+        except RuntimeError:
+            rec = _statuses(diagnostics).get("/record_node", {})
+            have = {t: rec.get(f"recorded.{t}", "0") for t in need}
+            raise RuntimeError(f"the recorder has {have} messages, the episode published "
+                               f"{need}: it lost samples") from None
+        bad = intrusions(diagnostics)
+        if bad:
+            raise RuntimeError(f"another publisher or node joined this run's graph: {bad}")
         procs.stop(procs.procs[0], timeout=90.0)  # it writes what it still has queued
     finally:
         procs.stop_all()
@@ -186,14 +233,27 @@ def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) ->
 
 #: Lockstep runs equal pt_core's ``simulate_sampled`` (bit for bit; the tests require 1e-12).
 REFERENCE_RTOL = 1e-12
+#: Real time: the share of the episode's samples that must have a control stamped with their
+#: time (the rest were computed on an older sample), below which the run fails.
+MIN_MATCHED_SHARE = 0.9
 
 
-def reference_failure(metrics: dict) -> str | None:
-    """Why the recorded run fails the check against pt_core, or ``None`` (also when unchecked).
+def reference_failure(metrics: dict, realtime_samples: int | None = None,
+                      min_matched: float = MIN_MATCHED_SHARE) -> str | None:
+    """Why the recorded run fails its checks, or ``None``.
 
-    The run must hold every sample of the simulation and its controls must agree to
-    :data:`REFERENCE_RTOL` relative.
+    Every run: no NaN or Inf anywhere.  Lockstep (``samples_recorded_vs_pt_core`` present):
+    the run holds every sample of pt_core's simulation and its controls agree to
+    :data:`REFERENCE_RTOL` relative.  Real time (``realtime_samples``, the samples the plant
+    published): at least ``min_matched`` of them have a control of their own.
     """
+    if not metrics.get("finite", True):
+        return "a recorded value is NaN or Inf"
+    if realtime_samples is not None:
+        share = metrics["samples"] / max(realtime_samples, 1)
+        if share < min_matched:
+            return (f"only {metrics['samples']} of {realtime_samples} samples have a control "
+                    f"of their own ({share:.0%} < {min_matched:.0%})")
     if "samples_recorded_vs_pt_core" not in metrics:
         return None
     got, want = metrics["samples_recorded_vs_pt_core"].split("/")
@@ -206,13 +266,16 @@ def reference_failure(metrics: dict) -> str | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point (``make demo EXAMPLE=...``); 1 when the run fails the check against pt_core."""
+    """Entry point (``make demo EXAMPLE=...``); 1 when a check fails (see the module)."""
     ap = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
     ap.add_argument("--example", default="1", choices=sorted(EXAMPLES))
     ap.add_argument("--params-file", default=None, help="use this file instead of an example")
     ap.add_argument("--out", default=None, help="run directory (default runs/<time>-<name>)")
     ap.add_argument("--realtime", action="store_true", help="real-time mode instead of lockstep")
     ap.add_argument("--timeout", type=float, default=600.0, help="episode timeout (s)")
+    ap.add_argument("--min-matched", type=float, default=MIN_MATCHED_SHARE,
+                    help="real time: share of samples that must have a control of their own "
+                         "(default %(default)s)")
     args = ap.parse_args(argv)
     from pt_core.config import ClosedLoopConfig
     try:
@@ -237,7 +300,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for key, val in metrics.items():
         print(f"{key:<{width}}  {val}")
     print(f"\nbag: {bag}\nplots: {', '.join(sorted(p.name for p in out.glob('*.png')))}")
-    failure = reference_failure(metrics)
+    steps = int(round(cfg.plant["duration"] * cfg.plant["rate_hz"])) + 1
+    failure = reference_failure(metrics, steps if args.realtime else None, args.min_matched)
     if failure is not None:
         print(f"demo: failed: {failure}", file=sys.stderr)
         return 1
