@@ -159,3 +159,21 @@ def test_package_xml_declares_exactly_what_the_package_imports(pkg):
     assert declared["test_depend"] - needs_test - {"python3-pytest"} == set(), \
         f"{pkg}: test_depend never imported by its tests"
     assert not declared["build_depend"], f"{pkg}: an ament_python package builds nothing"
+
+
+def test_dockerfile_installs_dependencies_with_rosdep_and_only_the_missing_keys_with_pip():
+    """docker/Dockerfile: ``rosdep install --from-paths src --ignore-src -y``; the keys it skips
+    are declared by a package and come from pip at requirements-python.txt's versions.
+    """
+    text = (ROOT / "docker" / "Dockerfile").read_text()
+    assert "rosdep install --from-paths src --ignore-src -y" in text
+    skipped = set(re.search(r'--skip-keys "([^"]+)"', text).group(1).split())
+    declared = set()
+    for xml in (ROOT / "src").glob("*/package.xml"):
+        declared |= set(re.findall(r"<(?:exec|test)_depend>([^<]+)<", xml.read_text()))
+    assert skipped <= declared, f"skipped keys nobody declares: {skipped - declared}"
+    pip_names = {"python3-rosbags-pip": "rosbags", "mcap-ros2-support": "mcap-ros2-support"}
+    reqs = (ROOT / "requirements-python.txt").read_text()
+    for key in skipped:
+        assert re.search(rf"^{re.escape(pip_names[key])}[=<>]", reqs, re.M), key
+        assert pip_names[key] in text.split("rosdep install")[1]
