@@ -26,3 +26,17 @@ def test_a_lost_sample_or_a_different_control_fails() -> None:
     off = reference_failure({**OK, "max_rel_diff_u_vs_pt_core": 2e-12})
     assert off is not None and "2e-12 > 1e-12" in off
     assert reference_failure({**OK, "max_rel_diff_u_vs_pt_core": math.nan}) is not None
+
+
+def test_a_non_finite_value_fails_every_run() -> None:
+    why = reference_failure({**OK, "finite": False})
+    assert why == "a recorded value is NaN or Inf"
+    assert reference_failure({"samples": 10001, "finite": False}, realtime_samples=10001)
+
+
+def test_a_realtime_run_needs_its_share_of_matched_samples() -> None:
+    assert reference_failure({"samples": 9001, "finite": True}, realtime_samples=10001) is None
+    short = reference_failure({"samples": 8000, "finite": True}, realtime_samples=10001)
+    assert short == "only 8000 of 10001 samples have a control of their own (79.99% < 90%)"
+    assert reference_failure({"samples": 8000, "finite": True}, realtime_samples=10001,
+                             min_matched=0.5) is None
