@@ -77,6 +77,10 @@ class _Processes:
             self.stop(p)
 
 
+#: How long the recorder may make no progress after the episode before its bag is short.
+RECORDER_STALL_S = 30.0
+
+
 def _wait(node, executor, cond, timeout: float, what: str, procs: _Processes) -> None:
     end = time.monotonic() + timeout
     while not cond():
@@ -173,16 +177,25 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
               f"({steps / max(elapsed, 1e-9):.0f} samples/s)")
         need = {"/state": steps + 1} if realtime else {t: steps + 1 for t in recorded}
 
-        def all_recorded() -> bool:
+        def have() -> dict:
             rec = _statuses(diagnostics).get("/record_node", {})
-            return all(int(rec.get(f"recorded.{t}", "0")) >= n for t, n in need.items())
-        try:
-            _wait(node, executor, all_recorded, 60.0, "the recorder to have every sample", procs)
-        except RuntimeError:
-            rec = _statuses(diagnostics).get("/record_node", {})
-            have = {t: rec.get(f"recorded.{t}", "0") for t in need}
-            raise RuntimeError(f"the recorder has {have} messages, the episode published "
-                               f"{need}: it lost samples") from None
+            return {t: int(rec.get(f"recorded.{t}", "0")) for t in need}
+
+        # a slow recorder (a loaded machine) is waited for as long as it makes progress; a
+        # recorder that stops short of the episode lost samples, and the run fails
+        def complete() -> bool:
+            return all(h >= need[t] for t, h in have().items())
+
+        last, since = have(), time.monotonic()
+        while not complete() and time.monotonic() - since < RECORDER_STALL_S:
+            procs.check()
+            executor.spin_once(timeout_sec=0.05)
+            if have() != last:
+                last, since = have(), time.monotonic()
+        if not complete():
+            raise RuntimeError(f"the recorder has {have()} messages, the episode published "
+                               f"{need}: it lost samples (no progress for "
+                               f"{RECORDER_STALL_S:.0f} s)")
         bad = intrusions(diagnostics)
         if bad:
             raise RuntimeError(f"another publisher or node joined this run's graph: {bad}")
@@ -253,7 +266,7 @@ def reference_failure(metrics: dict, realtime_samples: int | None = None,
         share = metrics["samples"] / max(realtime_samples, 1)
         if share < min_matched:
             return (f"only {metrics['samples']} of {realtime_samples} samples have a control "
-                    f"of their own ({share:.0%} < {min_matched:.0%})")
+                    f"of their own ({share:.2%} < {min_matched:.0%})")
     if "samples_recorded_vs_pt_core" not in metrics:
         return None
     got, want = metrics["samples_recorded_vs_pt_core"].split("/")
