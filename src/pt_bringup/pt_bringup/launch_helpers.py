@@ -96,7 +96,7 @@ def _nodes(context):
     order = [n for n in ("record_node", "observer", "controller", "plant") if n in nodes]
     manager = Node(package="pt_bringup", executable="lifecycle_manager",
                    name="lifecycle_manager", exec_name="lifecycle_manager", **common,
-                   parameters=[{"configure": list(nodes), "activate": order}])
+                   parameters=[{"configure": list(nodes), "activate": order, "linger": True}])
     actions: list = list(nodes.values()) + [manager]
     for name, action in [*nodes.items(), ("lifecycle_manager", manager)]:
         actions.append(RegisterEventHandler(OnProcessExit(

@@ -13,6 +13,8 @@ namespace.  Exit status: 0 once all are active (or after SIGINT / SIGTERM), 1 as
 node refuses a transition or does not answer within ``timeout`` seconds; its reason is in
 that node's own log.  ``pt_control.launch.py`` starts it, so that a recorder is active
 before the plant starts its episode, and ends the launch when it exits with 1.
+With ``-p linger:=true`` (the launch file's choice) it leaves the graph after the bring-up
+and exits only on SIGINT / SIGTERM, with the rest of the launch.
 """
 
 from __future__ import annotations
@@ -92,16 +94,27 @@ def main(argv=None) -> int:
         timeout = float(node.declare_parameter("timeout", 60.0).value)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        linger = bool(node.declare_parameter("linger", False).value)
         bring_up(node, executor, [n for n in configure if n], [n for n in activate if n],
                  timeout)
+        if linger:
+            # leave the graph, then wait for the stop signal: a launch child that ends with
+            # the launch, never on its own at the moment the launch signals it (CPython's
+            # Popen.send_signal reaps a child that has just exited, and asyncio then reports
+            # it as "process has died", exit code 255)
+            node.destroy_node()
+            rclpy.try_shutdown()
+            while not signals.STOP:
+                time.sleep(0.1)
         return 0
     except Refused as exc:
         node.get_logger().error(str(exc))
         print(f"lifecycle_manager: error: {exc}", file=sys.stderr)
         return 1
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        if rclpy.ok():
+            node.destroy_node()
+            rclpy.try_shutdown()
         signals.ignore_from_now_on()
 
 
