@@ -76,8 +76,8 @@ def _nodes(context):
     overrides = {"managed": True, "use_sim_time": _flag(context, "use_sim_time")}
     if realtime:
         overrides["lockstep"] = False
-    # each node starts with SIGINT/SIGTERM blocked until its handler is in place
-    # (pt_ros_common.signals): a Ctrl-C during its start-up is then no KeyboardInterrupt
+    # each node in a process group of its own, with SIGINT/SIGTERM blocked until its handler
+    # is in place (pt_ros_common.signals): see blocked_start_prefix
     common = dict(namespace=namespace, output="screen", ros_arguments=["--log-level", level],
                   emulate_tty=False, prefix=blocked_start_prefix() or None)
     nodes: dict[str, Node] = {}
@@ -105,14 +105,21 @@ def _nodes(context):
 
 
 def blocked_start_prefix() -> str:
-    """``env --block-signal=INT --block-signal=TERM`` (GNU coreutils >= 8.31, as on Ubuntu
-    24.04 and Debian 12): a node started with it has those signals blocked until its handler
-    is in place (:mod:`pt_ros_common.signals`), so a Ctrl-C during its start-up is delivered
-    to that handler instead of being Python's KeyboardInterrupt; ``""`` where ``env`` does
-    not know the option.
+    """The command prefix of every node the launch starts, ``""`` where it does not work.
+
+    ``setsid --wait`` (util-linux): the node gets a process group of its own, so a Ctrl-C
+    in the terminal reaches the launch alone, which then signals each node.  Were the nodes
+    in the launch's group, a node could exit on the terminal's SIGINT at the moment the
+    launch signals it, and CPython's ``Popen.send_signal`` would reap it first: launch then
+    reports "process has died" with exit code 255 for a clean exit.  A node whose launch is
+    killed still ends (``pt_ros_common.signals.end_with_parent``).
+    ``env --block-signal=INT --block-signal=TERM`` (GNU coreutils >= 8.31, as on Ubuntu
+    24.04 and Debian 12): the node starts with those signals blocked until its handler is in
+    place (:mod:`pt_ros_common.signals`), so a signal during its start-up is delivered to
+    that handler instead of being Python's KeyboardInterrupt.
     """
     import subprocess
-    prefix = ["env", "--block-signal=INT", "--block-signal=TERM"]
+    prefix = ["setsid", "--wait", "env", "--block-signal=INT", "--block-signal=TERM"]
     try:
         ok = subprocess.run(prefix + ["true"], capture_output=True, timeout=10).returncode == 0
     except (OSError, subprocess.SubprocessError):

@@ -11,7 +11,8 @@ is seen the same way, so Ctrl-C at any moment ends with exit 0 and no traceback.
 Before this module runs, the interpreter is still starting (about 0.1-0.3 s) and a SIGINT
 would be Python's KeyboardInterrupt.  A launcher closes that window by starting the node
 with SIGINT and SIGTERM *blocked* (the launch file's prefix
-``env --block-signal=INT --block-signal=TERM``): a blocked signal stays pending across
+``env --block-signal=INT --block-signal=TERM``, see
+``pt_bringup.launch_helpers.blocked_start_prefix``): a blocked signal stays pending across
 ``exec``, and :func:`install` unblocks them once its handler is in place, so the signal is
 delivered to it then.
 
