@@ -116,16 +116,18 @@ def test_param_set_refuses_with_the_rule_and_a_change_acts_at_the_next_sample(cl
     status = cli.ros.collect("/plant/status")
     p = cli.launch(f"config:={params}", "record:=true", f"bag:={bag}")
     wait_status(cli.ros, status, lambda d: d[0] > 0.05, 120.0, "the episode to start")
-    res = cli.run("param", "set", "/controller", "ntv.k", "2.0")
-    said = res.stdout + res.stderr   # upstream: the refusal on stderr, and exit code 0
-    assert "Setting parameter failed: ntv.k: must be > order n = 3 when r = 1" in said, said
-    got = cli.run("param", "get", "/controller", "ntv.k")
-    assert "Double value is: 6.0" in got.stdout, got.stdout + got.stderr
+    # one CLI call mid-episode (each takes seconds on a loaded machine, while the lockstep
+    # loop runs at its own pace): the refusal is checked after the episode
     t_before = _t_now(cli)
     res = cli.run("param", "set", "/controller", "ntv.k", "8.0")
     assert res.stdout.strip() == "Set parameter successful", res.stdout + res.stderr
     t_after = _t_now(cli)
     wait_status(cli.ros, status, _done, 180.0, "the episode to end")
+    res = cli.run("param", "set", "/controller", "ntv.k", "2.0")
+    said = res.stdout + res.stderr   # upstream: the refusal on stderr, and exit code 0
+    assert "Setting parameter failed: ntv.k: must be > order n = 3 when r = 1" in said, said
+    got = cli.run("param", "get", "/controller", "ntv.k")
+    assert "Double value is: 8.0" in got.stdout, got.stdout + got.stderr
     rc, _ = cli.interrupt(p)
     assert rc == 0 and t_after < 29.0, t_after   # the change came before tp
     # the recorded controls are pt_core's, with k = 8 from one sample on

@@ -40,8 +40,10 @@ Behaviour
   (Float64MultiArray, Clock, DiagnosticArray and all common interfaces are there).
 * Subscriptions are raw (``raw=True``): the CDR bytes go to the bag without
   deserialising or re-serialising, so a malformed message cannot crash the
-  recorder. Requested QoS (:func:`pt_bag.ros_args.adapt_request_qos`): keep-last
-  depth 10000, reliable when every publisher offers reliable, otherwise best
+  recorder. Requested QoS (:func:`pt_bag.ros_args.adapt_request_qos`): keep-all
+  history (a callback that falls behind a long lockstep episode loses nothing; at
+  keep-last 10000 a 24001-sample episode on a loaded machine lost samples), reliable
+  when every publisher offers reliable, otherwise best
   effort, transient local only when every publisher offers it.
 * The receive timestamp of each message is ``node.get_clock().now()`` in ns
   at the start of the callback: wall-clock (system) time by default, sim
@@ -241,12 +243,12 @@ class RecordNode(LifecycleNode):
                 f"definition {store_hash}; the bag stores the latter")
         assert self._writer is not None
         self._writer.add_topic(name, msgtype, [qos_from_rclpy(p.qos_profile) for p in publishers])
-        qos = adapt_request_qos(p.qos_profile for p in publishers)
+        qos = adapt_request_qos((p.qos_profile for p in publishers), keep_all=True)
         self._subs[name] = self.create_subscription(
             msg_class, name, partial(self._on_message, name), qos, raw=True)
         self._pending.remove(name)
         self.get_logger().info(
-            f"recording {name} [{msgtype}] ({qos.reliability.name.lower()}, depth {qos.depth})")
+            f"recording {name} [{msgtype}] ({qos.reliability.name.lower()}, keep all)")
 
     # --------------------------------------------------------------- messages
     def _on_message(self, topic: str, data: bytes) -> None:

@@ -69,11 +69,14 @@ def keep_last_qos(reliable: bool, transient: bool, depth: int) -> QoSProfile:
     )
 
 
-def adapt_request_qos(endpoint_profiles: Iterable[Any], depth: int = QUEUE_DEPTH) -> QoSProfile:
+def adapt_request_qos(endpoint_profiles: Iterable[Any], depth: int = QUEUE_DEPTH,
+                      keep_all: bool = False) -> QoSProfile:
     """Return a subscription QoS compatible with all given publisher profiles.
 
     Same rule as rosbag2's ``adapt_request_to_offers``: reliable only if all
-    publishers offer reliable, transient local only if all offer it.
+    publishers offer reliable, transient local only if all offer it.  ``keep_all``:
+    history keep-all instead of the last ``depth`` (a recorder: a callback that falls
+    behind then loses nothing, the backlog waits in memory).
     """
     profiles = list(endpoint_profiles)
     reliable = bool(profiles) and all(
@@ -82,4 +85,7 @@ def adapt_request_qos(endpoint_profiles: Iterable[Any], depth: int = QUEUE_DEPTH
     transient = bool(profiles) and all(
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles
     )
-    return keep_last_qos(reliable, transient, depth)
+    qos = keep_last_qos(reliable, transient, depth)
+    if keep_all:
+        qos.history = HistoryPolicy.KEEP_ALL
+    return qos

@@ -52,3 +52,10 @@ def test_request_is_the_weakest_offer(publishers, reliability, durability) -> No
 def test_depth_is_the_callers() -> None:
     qos = adapt_request_qos([offered(R, V)], depth=7)
     assert (qos.history, qos.depth) == (HistoryPolicy.KEEP_LAST, 7)
+
+
+def test_the_recorder_keeps_all() -> None:
+    """The recorder's request: keep-all, so a callback that falls behind loses nothing."""
+    qos = adapt_request_qos([offered(R, V), offered(R, V)], keep_all=True)
+    assert qos.history == HistoryPolicy.KEEP_ALL
+    assert (qos.reliability, qos.durability) == (R, V)

@@ -154,7 +154,7 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
         if uses_observer:
             procs.start("observer", [_exe("pt_observer", "observer_node"), *ros])
         procs.start("plant", [_exe("pt_plant_sim", "plant_node"), *ros,
-                              "-p", "autostart:=false"])
+                              "-p", "autostart:=false", "-p", "wait_for_node:=/record_node"])
         _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in recorded),
               60.0, "the nodes to publish their topics", procs)
         try:   # the recorder's activation returns once it is matched with every publisher

@@ -92,7 +92,11 @@ def _nodes(context):
     node("pt_controller", "controller_node", "controller", parameters=[str(params), overrides])
     if cfg.uses_observer:
         node("pt_observer", "observer_node", "observer", parameters=[str(params), overrides])
-    node("pt_plant_sim", "plant_node", "plant", parameters=[str(params), overrides])
+    plant = dict(overrides)
+    if record:   # the episode starts once the recorder is matched: the bag holds t = 0 on
+        ns = namespace.strip("/")
+        plant["wait_for_node"] = f"/{ns}/record_node" if ns else "/record_node"
+    node("pt_plant_sim", "plant_node", "plant", parameters=[str(params), plant])
     order = [n for n in ("record_node", "observer", "controller", "plant") if n in nodes]
     manager = Node(package="pt_bringup", executable="lifecycle_manager",
                    name="lifecycle_manager", exec_name="lifecycle_manager", **common,

@@ -42,6 +42,11 @@ STALE_CONTROL = ParamSpec("stale_control", "string", "zero",
 LOCKSTEP_TIMEOUT = ParamSpec("lockstep_timeout", "double", 0.5,
                              "Lockstep: re-publish the current sample if no control came within "
                              "this many wall-clock seconds.", lo=0.001, hi=3600.0)
+WAIT_FOR_NODE = ParamSpec("wait_for_node", "string", "",
+                          "Fully qualified name of a node (e.g. /record_node) that must "
+                          "subscribe the plant's topics, matched, before an episode starts "
+                          "(\"\" = none); so a recorder gets every sample from t = 0.",
+                          read_only=True)
 PUBLISH_CLOCK = ParamSpec("publish_clock", "bool", True,
                           "Publish /clock (rosgraph_msgs/Clock) at every sample while a "
                           "subscriber is matched, for use_sim_time.", read_only=True)
@@ -70,7 +75,7 @@ STALE_ACTION = ParamSpec("stale_action", "string", "zero",
 
 _OWN: dict[str, tuple[ParamSpec, ...]] = {
     "plant": _plant.PARAMS + (DURATION, AUTOSTART, CONTROL_TIMEOUT, STALE_CONTROL,
-                              LOCKSTEP_TIMEOUT, PUBLISH_CLOCK),
+                              LOCKSTEP_TIMEOUT, WAIT_FOR_NODE, PUBLISH_CLOCK),
     "observer": _observer.PARAMS + (OBSERVER_INPUT_TIMEOUT,),
     "controller": (LAW, FEEDBACK, TP, U_MAX, CONTROLLER_INPUT_TIMEOUT, STALE_ACTION,
                    GUARD_SWITCH, GUARD_FREEZE),

@@ -17,6 +17,8 @@ from hypothesis import strategies as st
 
 from pt_core.hfunc import check_h_params, dh, h, h_and_dh, h_scalar
 
+EPS = float(np.finfo(float).eps)
+
 DPS = 60
 
 # a, b in [1e-6, 1e3] on a log scale (Property 1 needs 0 < b <= a)
@@ -227,8 +229,11 @@ def test_derivative_riccati_identity(x, ab):
             assert abs(ric / dh_closed(xm, am, bm) - 1) < mp.mpf(10) ** (-DPS + 5)
     v, d = h_scalar(x, a, b)
     if cx < 20:
-        # the doubles' 1 - a h cancels up to e^-20: measured at most 3.7e-11
-        assert d == pytest.approx((1 - a * v) * (1 + b * v), rel=3e-10, abs=1e-300)
+        # the doubles' (1 - a h)(1 + b h) loses cond = 1/|1 - a h| + 1/|1 + b h| (up to
+        # e^20) in rounding: measured at most 2.8 eps cond (200000 random (x, a, b) with
+        # c|x| < 20; hypothesis found 7.7e-10 at x = 1, a = 10, b = 7.5, cond 2.3e7)
+        cond = 1 / abs(1 - a * v) + 1 / abs(1 + b * v)
+        assert d == pytest.approx((1 - a * v) * (1 + b * v), rel=10 * EPS * cond, abs=1e-300)
     with mp.workdps(DPS):
         exact = dh_closed(mp.mpf(x), mp.mpf(a), mp.mpf(b))
     if exact > mp.mpf("1e-290"):

@@ -198,6 +198,21 @@ class PlantNode(ManagedNode):
         return all(p.get_subscription_count() >= self.count_subscribers(
             self.resolve_topic_name(name)) for p, name in pubs)
 
+    def _awaited_node_subscribed(self) -> bool:
+        """``wait_for_node``: that node is on the graph as a subscriber of ``state`` or
+        ``output`` (its endpoints are then counted by :meth:`_all_matched`, which waits for
+        every counted one to be matched).
+        """
+        wanted = self.params.values["wait_for_node"]
+        if not wanted:
+            return True
+        for topic in ("state", "output"):
+            for info in self.get_subscriptions_info_by_topic(self.resolve_topic_name(topic)):
+                ns = info.node_namespace.rstrip("/")
+                if f"{ns}/{info.node_name}" == wanted:
+                    return True
+        return False
+
     def _ready(self) -> bool:
         """Whether the episode may start: armed, a controller and a consumer on the graph,
         and every subscriber matched (or :data:`MATCH_WAIT_S` waited for that).
@@ -209,6 +224,8 @@ class PlantNode(ManagedNode):
         consumers = n_state + self.count_subscribers(self.resolve_topic_name("output"))
         if not (self.count_publishers(self.resolve_topic_name("control")) > 0 and consumers):
             self._match_wait_since = None
+            return False
+        if not self._awaited_node_subscribed():
             return False
         if self._all_matched():
             return True

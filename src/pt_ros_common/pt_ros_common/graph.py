@@ -29,6 +29,11 @@ from typing import Callable, Optional
 __all__ = ["InputGuard", "GraphWatch", "describe_publishers"]
 
 
+#: What rclpy names a node whose endpoint is discovered before its name.
+_UNNAMED = "_NODE_NAME_UNKNOWN_"
+_NONE_KNOWN = "none known yet"
+
+
 def describe_publishers(node, topic: str) -> str:
     """``node (gid ...), ...`` of every publisher of ``topic`` the graph shows."""
     infos = node.get_publishers_info_by_topic(topic)
@@ -37,7 +42,7 @@ def describe_publishers(node, topic: str) -> str:
         ns = info.node_namespace.rstrip("/")
         gid = "".join(f"{b:02x}" for b in info.endpoint_gid)[:24]
         parts.append(f"{ns}/{info.node_name} (gid {gid})")
-    return ", ".join(parts) or "none known yet"
+    return ", ".join(parts) or _NONE_KNOWN
 
 
 class InputGuard:
@@ -60,6 +65,7 @@ class InputGuard:
         self.expected = expected
         self.subscription = None
         self.intruded = False
+        self._who = ""
 
     def admit(self) -> bool:
         """Whether the message just received may be used (about 4 us: one matched count)."""
@@ -73,14 +79,24 @@ class InputGuard:
             return True
         if not self.intruded:
             self.intruded = True
-            who = describe_publishers(self.node, self.topic)
+            self._who = describe_publishers(self.node, self.topic)
             self.health.event("foreign_publisher", f"{self.topic}: {n} publishers, "
-                              f"{self.expected} expected: {who}; its messages are dropped")
-            self.health.alarm(self.topic, f"foreign publisher on {self.topic} ({n} "
-                              f"publishers: {who}): input dropped")
+                              f"{self.expected} expected: {self._who}; its messages are "
+                              "dropped")
+            self._alarm(n)
+        elif _UNNAMED in self._who or self._who == _NONE_KNOWN:
+            # the endpoint is discovered before its node's name: name it once it is known
+            who = describe_publishers(self.node, self.topic)
+            if who != self._who:
+                self._who = who
+                self._alarm(n)
         self.health.drop(f"{self.topic.rsplit('/', 1)[-1]}:foreign_publisher",
                          f"{n} publishers on {self.topic}, {self.expected} expected")
         return False
+
+    def _alarm(self, n: int) -> None:
+        self.health.alarm(self.topic, f"foreign publisher on {self.topic} ({n} "
+                          f"publishers: {self._who}): input dropped")
 
 
 class GraphWatch:
