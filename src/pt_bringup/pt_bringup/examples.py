@@ -19,6 +19,8 @@ EXAMPLES = {
     "3": "example3_smc_tp2",
     "3-tp3": "example3_smc_tp3",
     "3-tp4": "example3_smc_tp4",
+    "4": "example4_setpoints",
+    "5": "example5_tracking",
 }
 
 

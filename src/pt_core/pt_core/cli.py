@@ -7,9 +7,13 @@
 writes ``trajectory.csv`` (``t,x1..xn,u`` then ``xhat1..xhatn`` with an
 observer), ``metrics.json`` and the PNG figures of :mod:`pt_core.plotting`.
 ``--mode continuous`` runs the ``solve_ivp`` reference instead of the
-sampled-data loop.  Exit status: 0 on success, 2 for an invalid parameter file
-(the reason on stderr), 1 when the run itself fails (e.g. the continuous solver
-gives up on a discontinuous law).
+sampled-data loop.  With a reference (``reference.*``, :mod:`pt_core.reference`)
+it prints one verdict per segment: ``reached`` when ||x - r|| at the last sample
+before the segment's start + tp is below ``--tol`` (default 1e-6), ``MISSED``
+otherwise, ``cut short`` when the next segment began before it.  Exit status: 0 on
+success, 2 for an invalid parameter file (the reason on stderr), 1 when the run
+itself fails (e.g. the continuous solver gives up on a discontinuous law) or a
+segment missed its setpoint.
 """
 
 from __future__ import annotations
@@ -49,6 +53,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--mode", choices=("sampled", "continuous"), default="sampled")
     ap.add_argument("--duration", type=float, default=None, help="override plant duration (s)")
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--tol", type=float, default=1e-6,
+                    help="verdict of each reference segment: ||x - r|| at its reach time "
+                         "below this (default 1e-6)")
     args = ap.parse_args(argv)
     try:
         metrics = run(args.params_file, args.out, args.mode, args.duration, not args.no_plots)
@@ -60,8 +67,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     width = max(len(k) for k in metrics)
     for key, val in metrics.items():
-        print(f"{key:<{width}}  {val}")
-    return 0
+        if key != "segments":
+            print(f"{key:<{width}}  {val}")
+    return segment_verdicts(metrics.get("segments"), args.tol)
+
+
+def segment_verdicts(segments, tol: float) -> int:
+    """Print one line per reference segment; 1 when one missed its setpoint, else 0."""
+    missed = 0
+    for j, seg in enumerate(segments or ()):
+        e = seg.get("norm_e_at_reach")
+        if seg.get("reach_time") is None:
+            verdict = "no tp (asymptotic law)"
+        elif e is None:
+            verdict = "cut short (the next segment began before the reach time)"
+        elif e < tol:
+            verdict = f"reached (< {tol:g})"
+        else:
+            verdict = f"MISSED (>= {tol:g})"
+            missed += 1
+        print(f"segment {j}: start {seg['start']:g} s, reach {seg.get('reach_time')} s, "
+              f"|e| = {e!r}, max |u| = {seg['max_abs_u']:.6g}: {verdict}")
+    if missed:
+        print(f"pt-sim: {missed} segment(s) missed the setpoint at the reach time",
+              file=sys.stderr)
+    return 1 if missed else 0
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from .nodes import NODES, resolve_params
 from .paramfile import load_params_file
 from .params import SYSTEM_A, SYSTEM_C
 from .plant import X0, CanonicalPlant, Disturbance, MeasurementNoise
+from .reference import with_reference
 
 __all__ = ["build_plant", "build_observer", "build_controller", "ClosedLoopConfig"]
 
@@ -56,9 +57,10 @@ def build_observer(p: Mapping[str, Any]):
 
 def build_controller(p: Mapping[str, Any]) -> Controller:
     """The control law selected by ``law`` (:mod:`pt_core.registry`) from the
-    ``controller`` node's parameters.
+    ``controller`` node's parameters, on the error of its reference when ``reference.*``
+    ask for one (:func:`pt_core.reference.with_reference`).
     """
-    return registry.law(p["law"]).build(p)
+    return with_reference(registry.law(p["law"]).build(p), p)
 
 
 @dataclass

@@ -9,7 +9,7 @@ import numpy as np
 
 from .simulate import Trajectory
 
-__all__ = ["compute_metrics"]
+__all__ = ["compute_metrics", "segment_metrics"]
 
 
 def _settle_time(t: np.ndarray, norm: np.ndarray, tol: float) -> Optional[float]:
@@ -40,7 +40,8 @@ def compute_metrics(tr: Trajectory, tp: float | None, T: float | None = None) ->
         ``int_u2`` (over [0, tp)), ``settle_time_1e-3`` (first t after which
         ||x|| stays below 1e-3, None if it never does), ``final_norm_x``,
         ``max_abs_u_all``, ``finite`` (no NaN/Inf anywhere), and with an
-        observer ``est_error_at_T`` and ``final_est_error``.
+        observer ``est_error_at_T`` and ``final_est_error``; with a reference
+        ``segments`` (:func:`segment_metrics`).
     """
     t = tr.t
     norm = np.linalg.norm(tr.x, axis=1)
@@ -61,6 +62,8 @@ def compute_metrics(tr: Trajectory, tp: float | None, T: float | None = None) ->
         "samples": int(t.size),
         "tp": tp,
     }
+    if tr.segment_start is not None:
+        m["segments"] = segment_metrics(tr, tp)
     if tr.xhat is not None:
         err = np.linalg.norm(tr.x - tr.xhat, axis=1)
         m["final_est_error"] = float(err[-1])
@@ -71,3 +74,41 @@ def compute_metrics(tr: Trajectory, tp: float | None, T: float | None = None) ->
         m["finite"] = m["finite"] and bool(np.all(np.isfinite(tr.xhat)))
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in m.items()}
+
+
+def segment_metrics(tr: Trajectory, tp: float | None) -> list[dict]:
+    """Figures of merit of each segment of a run with a reference (:mod:`pt_core.reference`).
+
+    Parameters
+    ----------
+    tr : Trajectory
+        With ``ref`` and ``segment_start``.
+    tp : float or None
+        Prescribed time, counted from each segment's start (None: an asymptotic law).
+
+    Returns
+    -------
+    list of dict
+        Per segment, in order: ``start``, ``reach_time`` (start + tp), ``norm_e_at_reach``
+        (||x - r|| at the last sample before the reach time, None when the next segment
+        began or the run ended before it: ``cut_short``), ``t_last_sample_before_reach``, ``max_abs_u`` (over
+        the segment's samples), ``samples``, ``final_norm_e`` (at its last sample).
+    """
+    norm_e = np.linalg.norm(tr.x - tr.ref, axis=1)
+    starts = tr.segment_start
+    out = []
+    for s0 in np.unique(starts):
+        idx = np.nonzero(starts == s0)[0]
+        reach = None if tp is None else float(s0 + tp)
+        seg = {"start": float(s0), "reach_time": reach, "samples": int(idx.size),
+               "max_abs_u": float(np.max(np.abs(tr.u[idx]))),
+               "final_norm_e": float(norm_e[idx[-1]])}
+        if reach is not None:
+            before = idx[tr.t[idx] < reach]
+            nxt = int(idx[-1]) + 1  # the first sample after the segment, if any
+            seg["cut_short"] = bool(tr.t[nxt] < reach if nxt < tr.t.size else tr.t[-1] < reach)
+            j = int(before[-1]) if before.size else int(idx[0])
+            seg["norm_e_at_reach"] = None if seg["cut_short"] else float(norm_e[j])
+            seg["t_last_sample_before_reach"] = float(tr.t[j])
+        out.append(seg)
+    return out

@@ -159,6 +159,17 @@ class NTVStateFeedback:
         u = saturate(u_raw, self.u_max) if self.u_max > 0.0 else u_raw
         return _new_tuple(ControlOutput, (u, phase, mu, u_raw))
 
+    def error_law(self, tau: float, e: Sequence[float], x: Sequence[float], r_n: float):
+        """The law on the error of a reference (:mod:`pt_core.reference`), before u_max.
+
+        Returns
+        -------
+        (int, float, float)
+            Phase, mu and u_raw = -a.x + r^(n) - phi_n(e, tau).
+        """
+        phase, mu, (_, phi, _) = self.law_parts(tau, e)
+        return phase, mu, -self._ax(x) + r_n - phi[-1]
+
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states ``x`` of shape (n, N)."""
         x = np.asarray(x, dtype=float)

@@ -23,6 +23,7 @@ import numpy as np
 
 from .config import ClosedLoopConfig, build_controller, build_observer, build_plant
 from .nodes import resolve_params
+from .reference import Tracking, continue_controller
 
 __all__ = ["sample_time", "sample_index", "Trajectory", "simulate_sampled",
            "simulate_continuous", "simulate_batch"]
@@ -58,6 +59,11 @@ class Trajectory:
         Estimates when an observer runs.
     phase, mu : (N,) arrays
         Controller phase and mu used.
+    ref : (N, n) array or None
+        With a reference (:mod:`pt_core.reference`): r, r', .., r^(n-1) at each sample, so
+        that the error is ``x - ref``.
+    segment_start : (N,) array or None
+        With a reference: the start of the segment each sample belongs to.
     """
 
     t: np.ndarray
@@ -67,6 +73,8 @@ class Trajectory:
     xhat: Optional[np.ndarray] = None
     phase: np.ndarray = field(default_factory=lambda: np.zeros(0))
     mu: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ref: Optional[np.ndarray] = None
+    segment_start: Optional[np.ndarray] = None
 
 
 def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None,
@@ -81,7 +89,8 @@ def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None,
     changes : mapping, optional
         ``{k: {"controller": {name: value}}}``: parameter changes that take effect at sample
         k, as a ``ros2 param set`` does in the nodes (the controller is rebuilt before it
-        computes u_k; the estimate of an observer carries over).
+        computes u_k; the estimate of an observer carries over; a changed
+        ``reference.setpoint`` begins a new segment at t_k).
     """
     plant, x = build_plant(cfg.plant)
     ctrl = build_controller(cfg.controller)
@@ -99,6 +108,10 @@ def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None,
     XH = np.empty((steps + 1, n)) if obs else None
     PH = np.empty(steps + 1, dtype=int)
     MU = np.empty(steps + 1)
+    tracks = isinstance(ctrl, Tracking) or any(
+        "reference.setpoint" in c.get("controller", {}) for c in changes.values())
+    R = np.zeros((steps + 1, n)) if tracks else None
+    S = np.zeros(steps + 1) if tracks else None
     t_prev = y_prev = u_prev = 0.0
     for k in range(steps + 1):
         t = sample_time(k, rate)
@@ -112,10 +125,12 @@ def simulate_sampled(cfg: ClosedLoopConfig, duration: float | None = None,
             fb = xh
         out = ctrl.compute(t, tuple(fb.tolist()))
         T[k], X[k], U[k], Y[k], PH[k], MU[k] = t, x, out.u, y, out.phase, out.mu
+        if tracks and isinstance(ctrl, Tracking):
+            R[k], S[k] = ctrl.last_r[:n], ctrl.last_segment.start
         if k < steps:
             x = plant.step(x, out.u, t, dt)
         t_prev, y_prev, u_prev = t, y, out.u
-    return Trajectory(T, X, U, Y, XH, PH, MU)
+    return Trajectory(T, X, U, Y, XH, PH, MU, R, S)
 
 
 def _apply_changes(change: Mapping[str, Mapping[str, Any]], params: dict, ctrl, obs):
@@ -124,9 +139,10 @@ def _apply_changes(change: Mapping[str, Mapping[str, Any]], params: dict, ctrl, 
     if unknown:
         raise ValueError(f"changes: only controller and observer parameters, got {unknown}")
     if "controller" in change:
-        params["controller"] = resolve_params("controller",
-                                              {**params["controller"], **change["controller"]})
-        ctrl = build_controller(params["controller"])
+        old = params["controller"]
+        params["controller"] = resolve_params("controller", {**old, **change["controller"]})
+        ctrl = continue_controller(ctrl, build_controller(params["controller"]), old,
+                                   params["controller"])
     if "observer" in change and obs is not None:
         params["observer"] = resolve_params("observer",
                                             {**params["observer"], **change["observer"]})
@@ -143,12 +159,17 @@ def simulate_continuous(cfg: ClosedLoopConfig, t_end: float, t_eval: np.ndarray 
 
     The control is evaluated continuously (no hold); the integration is split
     at the controller's switch time (and the observer's) so that no step
-    straddles a law change.  Gaussian noise is not supported.
+    straddles a law change (and at each segment of a reference, which begins at its
+    scheduled time itself: there are no samples).  Gaussian noise is not supported.
     """
     from scipy.integrate import solve_ivp
 
     plant, x0 = build_plant(cfg.plant)
     ctrl = build_controller(cfg.controller)
+    ref = None
+    if isinstance(ctrl, Tracking):
+        ctrl = ctrl.continuous()
+        ref = ctrl.reference
     obs = build_observer(cfg.observer) if cfg.uses_observer else None
     n = plant.n
     noise = plant.noise
@@ -168,8 +189,9 @@ def simulate_continuous(cfg: ClosedLoopConfig, t_end: float, t_eval: np.ndarray 
 
     breaks = [0.0]
     sched = getattr(ctrl, "schedule", None)
-    for tb in ([sched.switch_time] if sched is not None else []) + \
-              ([obs.T - obs.switch_before, obs.T] if obs is not None else []):
+    starts = [0.0] + (ref.breaks(t_end) if ref is not None else [])
+    for tb in ([s0 + sched.switch_time for s0 in starts] if sched is not None else []) + \
+              starts + ([obs.T - obs.switch_before, obs.T] if obs is not None else []):
         if 0.0 < tb < t_end:
             breaks.append(tb)
     breaks = sorted(set(breaks)) + [t_end]
@@ -177,6 +199,9 @@ def simulate_continuous(cfg: ClosedLoopConfig, t_end: float, t_eval: np.ndarray 
     ts, ss = [], []
     for lo, hi in zip(breaks[:-1], breaks[1:]):
         te = None if t_eval is None else t_eval[(t_eval >= lo) & (t_eval <= hi)]
+        if ref is not None:  # the interval's own segment, also at its end point
+            ref.pin = None
+            ref.pin = ref.segment(0.5 * (lo + hi))
         sol = solve_ivp(rhs, (lo, hi), s0, method=method, rtol=rtol, atol=atol,
                         t_eval=te, dense_output=False)
         if not sol.success:
@@ -184,16 +209,25 @@ def simulate_continuous(cfg: ClosedLoopConfig, t_end: float, t_eval: np.ndarray 
         ts.append(sol.t)
         ss.append(sol.y.T)
         s0 = sol.y[:, -1]
+    if ref is not None:
+        ref.pin = None
     t = np.concatenate(ts)
     s = np.concatenate(ss)
     t, idx = np.unique(t, return_index=True)
     s = s[idx]
-    outs = [u_of(ti, si) for ti, si in zip(t, s)]
+    outs, R, S = [], [], []
+    for ti, si in zip(t, s):
+        outs.append(u_of(ti, si))
+        if ref is not None:
+            R.append(ctrl.last_r[:n])
+            S.append(ctrl.last_segment.start)
     x = s[:, :n]
     xhat = None if obs is None else (obs.Minv @ s[:, n:].T).T
     y = x @ plant.c
     return Trajectory(t, x, np.array([o.u for o in outs]), y, xhat,
-                      np.array([o.phase for o in outs]), np.array([o.mu for o in outs]))
+                      np.array([o.phase for o in outs]), np.array([o.mu for o in outs]),
+                      np.array(R) if ref is not None else None,
+                      np.array(S) if ref is not None else None)
 
 
 def simulate_batch(cfg: ClosedLoopConfig, x0s: np.ndarray,

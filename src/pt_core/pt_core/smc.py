@@ -133,19 +133,34 @@ class PTSlidingMode:
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
         """u of eq. (36) before the switch, Remark 6 after."""
         check_state_length(x, self.n)
+        phase, mu, u_raw = self._law(t, x, self.bound(x))
+        return ControlOutput(saturate(u_raw, self.u_max), phase, mu, u_raw)
+
+    def _law(self, t: float, x: Sequence[float], dbar: float):
+        """Phase, mu and u_raw of eq. (36) / Remark 6 with s built on x, bound dbar."""
         if self.schedule.phase(t) == PHASE_PRESCRIBED:
             mu = self.schedule.mu(t)
             z, _, dphi = self._chain.scalar(mu, x, self.k, self.h_a, self.h_b)
             s = z[-1]
-            u_raw = (-self.bound(x) * self._sign(s) - dphi
+            u_raw = (-dbar * self._sign(s) - dphi
                      - self.k * mu * h_scalar(s, self.h_a, self.h_b)[0])
-            phase = PHASE_PRESCRIBED
-        else:
-            mu = 0.0
-            s = x[-1] + sum(li * xi for li, xi in zip(self.l, x))
-            u_raw = -self.bound(x) * self._sign(s) - sum(li * xi for li, xi in zip(self.l, x[1:]))
-            phase = PHASE_POST
-        return ControlOutput(saturate(u_raw, self.u_max), phase, mu, u_raw)
+            return PHASE_PRESCRIBED, mu, u_raw
+        s = x[-1] + sum(li * xi for li, xi in zip(self.l, x))
+        return (PHASE_POST, 0.0,
+                -dbar * self._sign(s) - sum(li * xi for li, xi in zip(self.l, x[1:])))
+
+    def error_law(self, tau: float, e: Sequence[float], x: Sequence[float], r_n: float):
+        """The law on the error of a reference (:mod:`pt_core.reference`), before u_max:
+        s built on e, in tau; the bound dbar(x) is on |F(x, t)|, so on the state.
+
+        Returns
+        -------
+        (int, float, float)
+            Phase, mu and u_raw (eq. 36 on e) + r^(n).
+        """
+        check_state_length(x, self.n)
+        phase, mu, u_raw = self._law(tau, e, self.bound(x))
+        return phase, mu, u_raw + r_n
 
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states ``x`` of shape (n, N)."""
