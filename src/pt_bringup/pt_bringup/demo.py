@@ -16,9 +16,10 @@ figures, ``metrics.json`` and ``trajectory.csv``.  It prints the metrics table.
 Exit code 1, naming the check, when: a recorded value is NaN or Inf; in lockstep, a sample
 of pt_core's sampled-data simulation of the same file is missing or a control differs by
 more than 1e-12 relative; in real time, fewer than ``--min-matched`` of the samples have a
-control of their own; the recorder does not get every sample; a node reports a foreign
-publisher or a duplicate node name (another graph on the domain).  Exit code 2 for a bad
-parameter file.
+control of their own; with a reference (examples 4 and 5) a segment's ||x - r|| at its
+reach time is not below 1e-6 (:func:`pt_core.metrics.segment_verdicts`); the recorder does
+not get every sample; a node reports a foreign publisher or a duplicate node name (another
+graph on the domain).  Exit code 2 for a bad parameter file.
 """
 
 from __future__ import annotations
@@ -207,6 +208,7 @@ def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) ->
     from pt_bag.bag_io import read_array
     from pt_core.config import ClosedLoopConfig
     from pt_core.report import write_report
+    from pt_core.reference import reference_along
     from pt_core.simulate import Trajectory, simulate_sampled
 
     cfg = ClosedLoopConfig.from_file(str(params))
@@ -219,7 +221,8 @@ def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) ->
     if cfg.uses_observer:
         te, xe = _unique(read_array(bag, "state_estimate"))
         xhat = xe[np.searchsorted(te, common)]
-    tr = Trajectory(common, xs, us, xs[:, 0], xhat)
+    ref, seg_start = reference_along(cfg.controller, common)
+    tr = Trajectory(common, xs, us, xs[:, 0], xhat, ref=ref, segment_start=seg_start)
     extra = {}
     if check_reference:
         ref = simulate_sampled(cfg)
@@ -278,6 +281,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "(default %(default)s)")
     args = ap.parse_args(argv)
     from pt_core.config import ClosedLoopConfig
+    from pt_core.metrics import segment_verdicts
     try:
         params = resolve_config("" if args.params_file else args.example, args.params_file or "")
         cfg = ClosedLoopConfig.from_file(str(params))
@@ -298,10 +302,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"\n{'metric':<{width}}  value")
     print(f"{'-' * width}  {'-' * 24}")
     for key, val in metrics.items():
-        print(f"{key:<{width}}  {val}")
+        if key != "segments":
+            print(f"{key:<{width}}  {val}")
+    lines, missed = segment_verdicts(metrics.get("segments"))
+    for line in lines:
+        print(line)
     print(f"\nbag: {bag}\nplots: {', '.join(sorted(p.name for p in out.glob('*.png')))}")
     steps = int(round(cfg.plant["duration"] * cfg.plant["rate_hz"])) + 1
     failure = reference_failure(metrics, steps if args.realtime else None, args.min_matched)
+    if failure is None and missed:
+        failure = f"{missed} segment(s) missed the setpoint at the reach time"
     if failure is not None:
         print(f"demo: failed: {failure}", file=sys.stderr)
         return 1

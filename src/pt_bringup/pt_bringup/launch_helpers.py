@@ -5,11 +5,11 @@
     ros2 launch pt_bringup pt_control.launch.py example:=2 record:=true namespace:=sim
 
 Launch arguments: ``example`` (``1``, ``1-guas``, ``1-song``, ``2``, ``2-noise``, ``3``,
-``3-tp3``, ``3-tp4``; see :data:`pt_bringup.examples.EXAMPLES`) or ``config`` (a file name
-in pt_bringup/config or a path; wins over ``example``), ``record`` (``record_node`` writes
-every topic of the loop into ``bag``, default a new ``rosbag2_YYYY_MM_DD-HH_MM_SS``
-directory), ``namespace``, ``use_sim_time``, ``log_level``, ``realtime`` (``lockstep:
-false``: every node on its own ``rate_hz`` timer).
+``3-tp3``, ``3-tp4``, ``4``, ``5``; see :data:`pt_bringup.examples.EXAMPLES`) or ``config``
+(a file name in pt_bringup/config or a path; wins over ``example``), ``record``
+(``record_node`` writes every topic of the loop into ``bag``, default a new
+``rosbag2_YYYY_MM_DD-HH_MM_SS`` directory), ``namespace``, ``use_sim_time``,
+``log_level``, ``realtime`` (``lockstep: false``: every node on its own ``rate_hz`` timer).
 
 The parameter file is checked with pt_core before any node starts: a missing file, an
 unknown example or a value that breaks a rule ends the launch at once with exit code 1,
@@ -31,7 +31,7 @@ __all__ = ["pt_control_launch", "ARGUMENTS"]
 
 #: Launch arguments: name -> (default, description).
 ARGUMENTS = {
-    "example": ("1", "example name: 1 | 1-guas | 1-song | 2 | 2-noise | 3 | 3-tp3 | 3-tp4"),
+    "example": ("1", "example name: 1 | 1-guas | 1-song | 2 | 2-noise | 3 | 3-tp3 | 3-tp4 | 4 | 5"),
     "config": ("", "parameter file (a name in pt_bringup/config or a path); wins over example"),
     "record": ("false", "true: record the loop's topics with record_node (bag:=DIR)"),
     "bag": ("", "bag directory (default: rosbag2_YYYY_MM_DD-HH_MM_SS, like ros2 bag record)"),

@@ -24,6 +24,7 @@ import sys
 from typing import Sequence
 
 from .config import ClosedLoopConfig
+from .metrics import segment_verdicts
 from .report import write_report
 from .simulate import simulate_continuous, simulate_sampled
 
@@ -69,25 +70,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     for key, val in metrics.items():
         if key != "segments":
             print(f"{key:<{width}}  {val}")
-    return segment_verdicts(metrics.get("segments"), args.tol)
-
-
-def segment_verdicts(segments, tol: float) -> int:
-    """Print one line per reference segment; 1 when one missed its setpoint, else 0."""
-    missed = 0
-    for j, seg in enumerate(segments or ()):
-        e = seg.get("norm_e_at_reach")
-        if seg.get("reach_time") is None:
-            verdict = "no tp (asymptotic law)"
-        elif e is None:
-            verdict = "cut short (the next segment began before the reach time)"
-        elif e < tol:
-            verdict = f"reached (< {tol:g})"
-        else:
-            verdict = f"MISSED (>= {tol:g})"
-            missed += 1
-        print(f"segment {j}: start {seg['start']:g} s, reach {seg.get('reach_time')} s, "
-              f"|e| = {e!r}, max |u| = {seg['max_abs_u']:.6g}: {verdict}")
+    lines, missed = segment_verdicts(metrics.get("segments"), args.tol)
+    for line in lines:
+        print(line)
     if missed:
         print(f"pt-sim: {missed} segment(s) missed the setpoint at the reach time",
               file=sys.stderr)

@@ -9,7 +9,10 @@ import numpy as np
 
 from .simulate import Trajectory
 
-__all__ = ["compute_metrics", "segment_metrics"]
+__all__ = ["compute_metrics", "segment_metrics", "segment_verdicts", "SEGMENT_TOL"]
+
+#: Default bound of ||x - r|| at a segment's reach time (pt-sim --tol, the demo).
+SEGMENT_TOL = 1e-6
 
 
 def _settle_time(t: np.ndarray, norm: np.ndarray, tol: float) -> Optional[float]:
@@ -91,8 +94,9 @@ def segment_metrics(tr: Trajectory, tp: float | None) -> list[dict]:
     list of dict
         Per segment, in order: ``start``, ``reach_time`` (start + tp), ``norm_e_at_reach``
         (||x - r|| at the last sample before the reach time, None when the next segment
-        began or the run ended before it: ``cut_short``), ``t_last_sample_before_reach``, ``max_abs_u`` (over
-        the segment's samples), ``samples``, ``final_norm_e`` (at its last sample).
+        began or the run ended before it: ``cut_short``), ``t_last_sample_before_reach``,
+        ``max_abs_u`` (over the segment's samples), ``samples``, ``final_norm_e`` (at its last
+        sample).
     """
     norm_e = np.linalg.norm(tr.x - tr.ref, axis=1)
     starts = tr.segment_start
@@ -112,3 +116,26 @@ def segment_metrics(tr: Trajectory, tp: float | None) -> list[dict]:
             seg["t_last_sample_before_reach"] = float(tr.t[j])
         out.append(seg)
     return out
+
+
+def segment_verdicts(segments, tol: float = SEGMENT_TOL) -> tuple[list[str], int]:
+    """One line per segment of :func:`segment_metrics` and how many missed their setpoint.
+
+    A segment is ``reached`` when ``norm_e_at_reach < tol`` and ``MISSED`` otherwise (NaN
+    too); ``cut short`` (no verdict) when the next segment began before its reach time.
+    """
+    lines, missed = [], 0
+    for j, seg in enumerate(segments or ()):
+        e = seg.get("norm_e_at_reach")
+        if seg.get("reach_time") is None:
+            verdict = "no tp (asymptotic law)"
+        elif seg.get("cut_short"):
+            verdict = "cut short (the next segment or the run's end came before the reach time)"
+        elif e is not None and e < tol:
+            verdict = f"reached (< {tol:g})"
+        else:
+            verdict = f"MISSED (not < {tol:g})"
+            missed += 1
+        lines.append(f"segment {j}: start {seg['start']:g} s, reach {seg.get('reach_time')} s,"
+                     f" |e| = {e!r}, max |u| = {seg['max_abs_u']:.6g}: {verdict}")
+    return lines, missed

@@ -46,7 +46,8 @@ from .params import ParamSpec
 __all__ = ["PARAMS", "SETPOINT", "TIMES", "VALUES", "SINE_AMPLITUDE", "SINE_FREQUENCY",
            "SINE_OFFSET", "SINE_PHASE", "STREAM_GAP", "TRACKING_LAWS", "Segment", "Reference",
            "ReferenceStream", "Tracking", "with_reference", "continue_controller",
-           "first_sample_at", "stream_labels", "check_reference", "is_trivial"]
+           "first_sample_at", "stream_labels", "check_reference", "is_trivial",
+           "reference_along"]
 
 SETPOINT = ParamSpec("reference.setpoint", "double", 0.0,
                      "Setpoint of x1 from t = 0 (0 = regulate to 0, as the paper); a change at "
@@ -364,3 +365,24 @@ def continue_controller(old, new, old_p: Mapping[str, Any], new_p: Mapping[str, 
         new.reference.set_setpoint(new_p["reference.setpoint"])
     return new
 
+
+
+def reference_along(p: Mapping[str, Any], t: Sequence[float]):
+    """``(ref, segment_start)`` of the parameters' reference at the sample times ``t``.
+
+    For a recorded run (the demo, a bag) whose reference came from the parameter file
+    only: ``ref`` (N, n) holds r .. r^(n-1), so that the error is ``x - ref``.  None, None
+    for regulation to 0.
+    """
+    import numpy as np
+
+    check_reference(p)
+    if is_trivial(p):
+        return None, None
+    n = int(p["order"])
+    ref = Reference(n, p)
+    R, S = np.zeros((len(t), n)), np.zeros(len(t))
+    for k, tk in enumerate(t):
+        seg = ref.segment(float(tk))
+        R[k], S[k] = ref.values(seg, float(tk))[:n], seg.start
+    return R, S
