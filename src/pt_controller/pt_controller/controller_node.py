@@ -12,6 +12,19 @@ evaluated at the input's sample time, so tp counts from the episode start
 (t = 0 of the plant).  Parameter changes (``ros2 param set /controller
 ntv.k 8.0``) are validated by pt_core and take effect at the next sample.
 
+Reference (issue 11, :mod:`pt_core.reference`): the law runs on the error e = x - r,
+in tau since the current segment began.  Sources, the latest segment start wins:
+``reference.setpoint`` / ``reference.times`` / ``reference.values`` /
+``reference.sine.*`` from the parameter file; ``ros2 param set /controller
+reference.setpoint 1.5`` begins a segment at the next sample; the ``reference``
+topic (Float64MultiArray, labels ``t,r`` or ``t,r,r_d1,...,r_dn``) begins one when a
+stream starts (its first sample, or one more than ``reference.stream_gap`` after the
+previous), and the law uses its sample with the latest t <= the input's time.  So a
+stream wins over the file's setpoint from its first sample on, until a later setpoint
+change, a later scheduled time, or a new stream; a malformed reference message is
+dropped with its cause on ``/diagnostics`` and the loop keeps the last good one.
+``~/reset`` (or an input time restarting at 0) starts the reference over.
+
 Lifecycle (:mod:`pt_ros_common.lifecycle`): ``configure`` builds the law
 (only the selected law's parameters exist: ``law: ntv`` has no ``smc.*``);
 ``activate`` answers inputs; ``deactivate`` publishes u = 0 once, stamped
@@ -31,6 +44,8 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.config import build_controller  # noqa: E402
+from pt_core.reference import (Reference, Tracking, continue_controller,  # noqa: E402
+                               stream_labels)
 from pt_core.schedule import PHASE_NAMES  # noqa: E402
 from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
@@ -68,6 +83,7 @@ class ControllerNode(ManagedNode):
         self.status_pub = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
         self.managed_input(self.topic, self._on_input, qos)
+        self._setup_reference(qos)
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
         self._clear()
         self.get_logger().info(
@@ -96,11 +112,14 @@ class ControllerNode(ManagedNode):
         super().teardown()
 
     def on_params(self, values: dict, built) -> None:
-        self.law = built  # used from the next sample on
+        # used from the next sample on; a changed reference.setpoint begins a new segment there
+        self.law = continue_controller(self.law, built, self._ref_params, values)
+        self._ref_params = dict(values)
 
     # -- inputs ----------------------------------------------------------------------------
     def _on_reset(self, request, response):
         self._clear()
+        self._restart_reference()
         self.health.event("reset", "new episode (service)")
         response.success = True
         response.message = "controller reset: waiting for the first sample of a new episode"
@@ -113,6 +132,7 @@ class ControllerNode(ManagedNode):
         t, x = res
         if t == 0.0 and self.last_t not in (None, 0.0):
             self.health.event("new_episode", "input time restarted at 0")
+            self._restart_reference()
         self.last_input = (t, x)
         self.last_rx = time.monotonic()
         if self.lockstep:
@@ -164,12 +184,56 @@ class ControllerNode(ManagedNode):
         self.status_pub.publish(
             t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0])
 
+    # -- reference (issue 11) -----------------------------------------------------------------
+    def _setup_reference(self, qos) -> None:
+        """The ``reference`` topic and the parameters the next change is compared with."""
+        n = self.params.values["order"]
+        self._ref_params = dict(self.params.values)
+        self._ref_labels = {",".join(stream_labels(n, d)): stream_labels(n, d)
+                            for d in (False, True)}
+        self._ref_last_t: Optional[float] = None
+        self.managed_input("reference", self._on_reference, qos)
+
+    def _restart_reference(self) -> None:
+        """A new episode: the reference from the parameters, no stream, no run-time segment."""
+        self.law = build_controller(self.params.values)
+        self._ref_params = dict(self.params.values)
+        self._ref_last_t = None
+
+    def _on_reference(self, msg: Float64MultiArray) -> None:
+        """A sample of a streamed trajectory; a malformed one is dropped with its cause."""
+        dims = msg.layout.dim
+        label = dims[0].label if len(dims) == 1 else ""
+        labels = self._ref_labels.get(label, self._ref_labels[max(self._ref_labels, key=len)])
+        res = self.health.accept(msg, labels, "reference", self._ref_last_t)
+        if res is None:
+            return
+        t, vals = res
+        if self._ref_last_t is not None and t == 0.0 and self._ref_last_t > 0.0:
+            self._ref_last_t = None  # a stream restarted at t = 0: a new episode upstream
+        if not isinstance(self.law, Tracking):
+            self.law = Tracking(self.law, Reference(self.law.n, self.params.values))
+        try:
+            self.law.reference.add_stream_sample(t, vals)
+        except ValueError as exc:  # a repeated sample time
+            self.health.drop("reference:time_not_increasing", str(exc))
+            return
+        self._ref_last_t = t
+
+    def _reference_diagnostics(self) -> list:
+        law = self.law
+        if not isinstance(law, Tracking) or law.last_segment is None:
+            return [("reference", "none (regulation to 0)")]
+        seg = law.last_segment
+        return [("reference", seg.kind if seg.kind != "setpoint" else f"setpoint {seg.value}"),
+                ("segment_start", seg.start), ("r", law.last_r[0])]
+
     def diagnostics(self):
         out = self.last_out
         return [("t", self.last_t), ("phase", PHASE_NAMES.get(out.phase) if out else None),
                 ("input_stale", self.stale),
                 ("mu", out.mu if out else None), ("u", out.u if out else None),
-                ("law", self.params.values["law"])]
+                ("law", self.params.values["law"])] + self._reference_diagnostics()
 
 
 def main(argv=None) -> int:
