@@ -90,7 +90,7 @@ def test_readme_gives_the_two_commands_and_ci_calls_the_test_one():
 def test_every_example_file_loads():
     from pt_core.config import ClosedLoopConfig
     files = sorted((ROOT / "src/pt_bringup/config").glob("*.yaml"))
-    assert len(files) == 8
+    assert len(files) == 10   # the 8 of the paper, examples 4 and 5 of issue 11
     for f in files:
         ClosedLoopConfig.from_file(str(f))
 
