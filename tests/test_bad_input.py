@@ -428,6 +428,9 @@ def test_parameter_fuzz_never_kills_the_node_and_every_rejection_has_a_reason(ro
     current = {n: (list(v) if isinstance(v, (list, tuple)) or hasattr(v, "tolist") else v)
                for n, v in current.items()}
     law = build_controller(resolve_params("controller", current))
+    # an accepted reference.setpoint began a segment at the next sample (issue 11): the law
+    # then depends on when; ~/reset starts the reference over from the parameters held
+    ros.call_trigger("/controller/reset")
     for i, t in enumerate((0.5, 1.0, 1.5)):
         x = [-1.0 + 0.1 * i, 0.2, 0.3]
         n = len(control)

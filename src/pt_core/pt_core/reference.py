@@ -136,8 +136,9 @@ def is_trivial(p: Mapping[str, Any]) -> bool:
 class Segment:
     """One segment of the reference: from ``start`` on, tau = t - start.
 
-    ``kind`` is ``"setpoint"`` (``value``), ``"sine"`` or ``"stream"``; ``start`` is None
-    while it waits for its first sample.
+    ``kind`` is ``"setpoint"`` (``value``: the setpoint), ``"sine"`` or ``"stream"``
+    (``value``: the time of the stream's first sample); ``start`` is None while it waits
+    for its first sample.
     """
 
     start: Optional[float]
@@ -179,8 +180,7 @@ class ReferenceStream:
         if self.t and t <= self.t[-1]:
             raise ValueError(f"reference: sample time {t} not after {self.t[-1]}")
         vals = tuple(float(v) for v in values) + (0.0,) * (self.n + 1 - len(values))
-        if new:
-            self.t, self.r = [], []
+        if new:  # the previous stream's samples stay: its last one holds until this is due
             self.streams += 1
         self.t.append(t)
         self.r.append(vals)
@@ -238,8 +238,8 @@ class Reference:
 
     def add_stream_sample(self, t: float, values: Sequence[float]) -> None:
         """A sample of a streamed trajectory; a new stream begins a new segment once due."""
-        if self.stream.add(t, values):
-            self.segments.append(Segment(None, "stream", runtime=True))
+        if self.stream.add(t, values):  # a stream segment's value: its first sample time
+            self.segments.append(Segment(None, "stream", t, runtime=True))
 
     def carry_from(self, old: "Reference") -> None:
         """Keep the run-time segments and the stream of ``old`` (a rebuild for another
@@ -257,8 +257,8 @@ class Reference:
         best = None
         for s in self.segments:
             if s.start is None:
-                if s.kind == "stream" and self.stream.at(t) is None:
-                    continue
+                if s.kind == "stream" and t < s.value:
+                    continue  # its first sample is not due yet
                 s.start = t
             if s.start <= t and (best is None or s.start >= best.start):
                 best = s

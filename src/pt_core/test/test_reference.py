@@ -241,3 +241,29 @@ def test_bad_reference_parameters_rejected_with_the_rule(ctrl, words):
 def test_default_reference_is_the_bare_law():
     law = build_controller(resolve_params("controller", COMMON2))
     assert not isinstance(law, Tracking)
+
+
+def test_stream_segments_latest_sample_and_a_new_stream_after_a_pause():
+    """The sample with the latest t <= the input time; a stream begins a segment at the first
+    sample it is due; a gap > stream_gap is a new stream and a new segment.
+    """
+    law = build_controller(resolve_params("controller", {**COMMON2, "tp": 1.0,
+                                                         "reference.setpoint": 0.5}))
+    ref = law.reference
+    assert ref.segment(0.2).kind == "setpoint" and ref.segment(0.2).start == 0.0
+    for t in (1.0, 1.1, 1.2):
+        ref.add_stream_sample(t, [t, 1.0, 0.0])
+    assert ref.segment(0.999).kind == "setpoint"     # not due yet: the setpoint holds
+    seg = ref.segment(1.15)
+    assert seg.kind == "stream" and seg.start == 1.15
+    assert ref.values(seg, 1.15) == (1.1, 1.0, 0.0)
+    ref.add_stream_sample(1.3, [7.0])                # t,r: zero derivatives
+    assert ref.values(ref.segment(1.35), 1.35) == (7.0, 0.0, 0.0)
+    assert ref.segment(1.35).start == 1.15           # same stream, same segment
+    ref.add_stream_sample(2.0, [3.0])                # 0.7 s after 1.3 > stream_gap 0.5
+    assert ref.segment(1.9).start == 1.15 and ref.values(ref.segment(1.9), 1.9)[0] == 7.0
+    assert ref.segment(2.0).start == 2.0
+    with pytest.raises(ValueError, match="not after"):
+        ref.add_stream_sample(2.0, [1.0])
+    with pytest.raises(ValueError, match="r_d2"):
+        ref.add_stream_sample(2.1, [1.0, 2.0])
