@@ -40,7 +40,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Optional, Sequence
 
-from .control import ControlOutput, saturate
+from .control import ControlOutput, check_state_length, saturate
 from .params import ParamSpec
 
 __all__ = ["PARAMS", "SETPOINT", "TIMES", "VALUES", "SINE_AMPLITUDE", "SINE_FREQUENCY",
@@ -316,6 +316,7 @@ class Tracking:
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
         """u = -a.x + r^(n) - phi_n(e, tau) (NTV); the SMC law with s on e, + r^(n)."""
+        check_state_length(x, self.n)
         ref = self.reference
         seg = ref.segment(t)
         r = ref.values(seg, t)

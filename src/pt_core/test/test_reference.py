@@ -267,3 +267,21 @@ def test_stream_segments_latest_sample_and_a_new_stream_after_a_pause():
         ref.add_stream_sample(2.0, [1.0])
     with pytest.raises(ValueError, match="r_d2"):
         ref.add_stream_sample(2.1, [1.0, 2.0])
+
+
+def test_pt_sim_verdict_per_segment_and_exit_status(example_path, tmp_path, capsys):
+    """pt-sim prints a verdict per segment and exits 1 when one misses its --tol."""
+    import json
+
+    from pt_core.cli import main
+    f = str(example_path("example4_setpoints"))
+    assert main(["--params-file", f, "--out", str(tmp_path / "a"), "--no-plots"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("reached (< 1e-06)") == 3, out
+    segs = json.loads((tmp_path / "a" / "metrics.json").read_text())["segments"]
+    assert [s["reach_time"] for s in segs] == [6.0, 14.0, 22.0]
+    # ||e|| at the reach times is 2.9e-12, 2.9e-13, 8.4e-13: a bound of 1e-12 misses one
+    assert main(["--params-file", f, "--out", str(tmp_path / "b"), "--no-plots",
+                 "--tol", "1e-12"]) == 1
+    captured = capsys.readouterr()
+    assert captured.out.count("MISSED") == 1 and "missed the setpoint" in captured.err
