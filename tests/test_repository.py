@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ["pt_core", "pt_ros_common", "pt_plant_sim", "pt_observer", "pt_controller",
-            "pt_bag", "pt_bringup"]
+            "pt_bag", "pt_bringup", "pt_ros2_control_bridge"]
 
 
 def _entry_points(pkg: str) -> dict[str, str]:
@@ -36,7 +36,7 @@ def test_package_metadata(pkg):
     deps = {e.text for e in root if e.tag.endswith("depend")}
     sources = "\n".join(p.read_text() for p in (ROOT / "src" / pkg / pkg).glob("*.py"))
     for ros_pkg in ("rclpy", "std_msgs", "rosgraph_msgs", "std_srvs", "diagnostic_msgs",
-                    "rcl_interfaces", "pt_core", "pt_ros_common"):
+                    "rcl_interfaces", "sensor_msgs", "pt_core", "pt_ros_common"):
         if re.search(rf"^\s*(from|import) {ros_pkg}\b", sources, re.M):
             assert ros_pkg in deps, f"{pkg} imports {ros_pkg} without depending on it"
     for target in _entry_points(pkg).values():
@@ -90,7 +90,7 @@ def test_readme_gives_the_two_commands_and_ci_calls_the_test_one():
 def test_every_example_file_loads():
     from pt_core.config import ClosedLoopConfig
     files = sorted((ROOT / "src/pt_bringup/config").glob("*.yaml"))
-    assert len(files) == 8
+    assert len(files) == 9   # the paper's examples and robot_joint_effort (ros2_control)
     for f in files:
         ClosedLoopConfig.from_file(str(f))
 
@@ -105,7 +105,7 @@ ROSDEP_KEYS = {
     "hypothesis": "python3-hypothesis", "sympy": "python3-sympy", "mpmath": "python3-mpmath",
 }
 #: ROS packages imported under their own name.
-ROS_PACKAGES = {"rclpy", "std_msgs", "std_srvs", "diagnostic_msgs", "rosgraph_msgs",
+ROS_PACKAGES = {"rclpy", "std_msgs", "std_srvs", "diagnostic_msgs", "rosgraph_msgs", "sensor_msgs",
                 "rcl_interfaces", "lifecycle_msgs", "builtin_interfaces", "ament_index_python",
                 "launch", "launch_ros"}
 #: Build-time tooling every ament_python package has (setup.py), not a run dependency.

@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 for pkg in ("pt_core", "pt_ros_common"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 
+from pt_core.joint import BRIDGE  # noqa: E402
 from pt_core.nodes import NODES, node_specs  # noqa: E402
 from pt_core.params import COMMON, markdown_table  # noqa: E402
 from pt_core.registry import LAWS  # noqa: E402
@@ -25,11 +26,13 @@ END = "<!-- END PARAMETERS -->"
 
 
 def tables() -> str:
-    """Every node's parameters: common, deployment, per node, per law."""
+    """Every node's parameters: common, deployment, per node (the ros2_control bridge too),
+    per law.
+    """
     shown = {s.name for s in COMMON}
     out = [markdown_table("Common to all nodes (`/**` section)", COMMON),
            markdown_table("Deployment, every node (pt_ros_common; usually in `/**`)", DEPLOYMENT)]
-    for node in NODES:
+    for node in NODES + (BRIDGE,):
         own = [s for s in node_specs(node, next(iter(LAWS))) if s.name not in shown]
         if node == "controller":
             own = [s for s in own if not any(s in law.params for law in LAWS.values())]

@@ -15,6 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import registry
+from .joint import check_plant_interface
 from .control import Controller
 from .nodes import NODES, resolve_params
 from .paramfile import load_params_file
@@ -40,6 +41,7 @@ def build_plant(p: Mapping[str, Any]) -> tuple[CanonicalPlant, np.ndarray]:
                        None if seed > 0 else p["disturbance.phases"], seed, n=n)
     noise = MeasurementNoise(p["noise.type"], p["noise.amplitude"], p["noise.frequency"],
                              p["noise.phase"], p["noise.std"], p["noise.seed"])
+    check_plant_interface(p)   # interface: joint (the ros2_control joint mode) and its rules
     return CanonicalPlant(a, c, dist, noise, p["substeps"]), x0
 
 

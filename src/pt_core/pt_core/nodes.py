@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Optional
 
+from . import joint as _joint
 from . import observer as _observer
 from . import plant as _plant
 from .control import U_MAX
@@ -70,10 +71,12 @@ STALE_ACTION = ParamSpec("stale_action", "string", "zero",
 
 _OWN: dict[str, tuple[ParamSpec, ...]] = {
     "plant": _plant.PARAMS + (DURATION, AUTOSTART, CONTROL_TIMEOUT, STALE_CONTROL,
-                              LOCKSTEP_TIMEOUT, PUBLISH_CLOCK),
+                              LOCKSTEP_TIMEOUT, PUBLISH_CLOCK) + _joint.PLANT_PARAMS,
     "observer": _observer.PARAMS + (OBSERVER_INPUT_TIMEOUT,),
     "controller": (LAW, FEEDBACK, TP, U_MAX, CONTROLLER_INPUT_TIMEOUT, STALE_ACTION,
                    GUARD_SWITCH, GUARD_FREEZE),
+    # the ros2_control bridge (pt_ros2_control_bridge): not a node of pt-sim's loop
+    _joint.BRIDGE: _joint.BRIDGE_PARAMS,
 }
 
 
@@ -82,7 +85,7 @@ def node_specs(node: str, law_name: Optional[str] = None) -> tuple[ParamSpec, ..
     parameters of the law ``law_name`` (default: the ``law`` parameter's default).
     """
     if node not in _OWN:
-        raise ValueError(f"node: must be one of {list(NODES)}, got {node!r}")
+        raise ValueError(f"node: must be one of {list(_OWN)}, got {node!r}")
     specs = COMMON + _OWN[node]
     if node == "controller":
         specs += law(law_name or LAW.default).params
@@ -103,7 +106,7 @@ def resolve_params(node: str, values: Mapping[str, Any], ignore_unknown: bool = 
 
     Parameters
     ----------
-    node : {"plant", "observer", "controller"}
+    node : {"plant", "observer", "controller", "ros2_control_bridge"}
     values : mapping
         Parameter values (a node's section of a parameter file, or what a node holds).
     ignore_unknown : bool

@@ -41,8 +41,9 @@ from .params import ParamSpec
 __all__ = ["ParameterLayer", "parameter_layers", "split_layers", "flatten", "parse_params",
            "load_params_file", "NODE_NAMES"]
 
-#: The sections of a parameter file that pt_core reads.
-NODE_NAMES = ("plant", "observer", "controller")
+#: The sections of a parameter file that pt_core reads (the loop's nodes, and the
+#: ros2_control bridge of pt_core.joint, which pt-sim does not run).
+NODE_NAMES = ("plant", "observer", "controller", "ros2_control_bridge")
 #: Entry-point group of the parameter layers.
 LAYER_GROUP = "pt_core.parameter_layers"
 

@@ -23,7 +23,7 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 __all__ = ["ParamSpec", "Length", "COMMON", "ORDER", "SYSTEM_A", "SYSTEM_C", "RATE_HZ",
            "LOCKSTEP", "doc_default", "zeros", "e1", "per_state", "check_all", "markdown_table"]
 
-KINDS = ("int", "double", "bool", "string", "double_array")
+KINDS = ("int", "double", "bool", "string", "double_array", "string_array")
 Default = Any  # a value, or a callable of the order n giving it
 #: Required length of an array: a number, or ``f(n)`` of the system order.
 Length = Union[int, Callable[[int], int], None]
@@ -37,7 +37,7 @@ class ParamSpec:
     ----------
     name : str
         Dotted ROS parameter name.
-    kind : {"int", "double", "bool", "string", "double_array"}
+    kind : {"int", "double", "bool", "string", "double_array", "string_array"}
     default : value or callable
         Default value, or ``f(n)`` for order-dependent defaults.
     description : str
@@ -51,7 +51,7 @@ class ParamSpec:
     choices : tuple of str
         Allowed values of a string parameter.
     length : int or callable, optional
-        Required length of a double array (``lambda n: n`` for one entry per state).
+        Required length of an array (``lambda n: n`` for one entry per state).
     length_text : str
         How the length rule reads in messages (``"order n"``).
     """
@@ -135,7 +135,7 @@ class ParamSpec:
 
         Returns
         -------
-        bool, int, float, str or list of float
+        bool, int, float, str, list of float or list of str
         """
         where = where or self.name
         v = self._typed(value, strict, where)
@@ -143,7 +143,7 @@ class ParamSpec:
             raise ValueError(f"{where}: {self.rule_text()}, got {v!r}")
         if self.choices and v not in self.choices:
             raise ValueError(f"{where}: must be one of {list(self.choices)}, got {v!r}")
-        if self.kind == "double_array":
+        if self.kind in ("double_array", "string_array"):
             want = self.required_length(n)
             if want is not None and len(v) != want:
                 text = f" ({self.length_text})" if self.length_text else ""
@@ -163,6 +163,11 @@ class ParamSpec:
                 return int(value)
             if (not strict and isinstance(value, float) and value.is_integer()):
                 return int(value)
+        elif k == "string_array":
+            if (not isinstance(value, (str, bytes, Mapping)) and isinstance(value, Iterable)):
+                items = list(value)
+                if all(isinstance(x, str) for x in items):
+                    return items
         elif k == "double":
             if isinstance(value, float) or (not strict and isinstance(value, Real)
                                             and not isinstance(value, bool)):

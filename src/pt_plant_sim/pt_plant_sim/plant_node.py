@@ -25,6 +25,10 @@ plant with the latest control received.  When the episode ends (``duration``)
 the plant publishes its last sample once, says so on ``~/status`` (done = 1)
 and ``/diagnostics``, and stays silent until a reset.
 
+``interface: joint`` makes the plant a ros2_control robot of one joint instead
+(``joint_states`` out, ``<controller_name>/commands`` in; no ``state``, ``output``,
+``control``, ``/clock``): :mod:`pt_plant_sim.joint_mode`, called at the ``joint_io`` hooks.
+
 ``/diagnostics`` also reports the loop latency (``latency.*``: from publishing
 sample k to the arrival of the first control stamped t_k) and, in real time,
 the timer's period jitter and missed periods (``timer.*``).
@@ -46,7 +50,9 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.config import build_plant  # noqa: E402
+from pt_core.joint import check_plant_interface  # noqa: E402
 from pt_core.simulate import sample_index, sample_time  # noqa: E402
+from pt_plant_sim.joint_mode import JointInterface  # noqa: E402
 from pt_ros_common.health import DurationHistogram, TimerStats  # noqa: E402
 from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
@@ -68,6 +74,7 @@ class PlantNode(ManagedNode):
         self.timing: Optional[TimerStats] = None
         self.latency = DurationHistogram()
         self._timer = None
+        self.joint_io = None   # interface: joint (pt_plant_sim.joint_mode.JointInterface)
 
     # -- lifecycle ---------------------------------------------------------------------------
     def setup(self, built) -> None:
@@ -78,13 +85,16 @@ class PlantNode(ManagedNode):
         self.lockstep = v["lockstep"]
         self.n = v["order"]
         qos = data_qos(self.params.deployment["qos.reliability"])
-        self.pub_state = self.managed_publisher("state", field_labels("x", self.n), qos)
-        self.pub_output = self.managed_publisher("output", ["t", "y"], qos)
         self.pub_status = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
-        self.pub_clock = (self.managed("lifecycle_publisher", self.create_lifecycle_publisher(
-            ClockMsg, "/clock", DATA_QOS)) if v["publish_clock"] else None)
-        self.managed_input("control", self._on_control, qos)
+        if not self._setup_joint_interface(v):   # else joint_states and commands (below)
+            self.pub_state = self.managed_publisher("state", field_labels("x", self.n), qos)
+            self.pub_output = self.managed_publisher("output", ["t", "y"], qos)
+            self.pub_clock = (self.managed("lifecycle_publisher",
+                                           self.create_lifecycle_publisher(
+                                               ClockMsg, "/clock", DATA_QOS))
+                              if v["publish_clock"] else None)
+            self.managed_input("control", self._on_control, qos)
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
         self.armed = v["autostart"]
         self.timing = TimerStats(self.dt)
@@ -157,6 +167,11 @@ class PlantNode(ManagedNode):
         return sample_time(self.k, self.rate)
 
     def _publish_sample(self) -> None:
+        if self.joint_io is not None:   # ros2_control joint mode
+            self._sent[self.k % SENT_RING] = (self.k, time.monotonic())
+            self.joint_io.publish_sample()
+            self.last_publish = time.monotonic()
+            return
         t = self.t
         # the topic the loop waits for goes first (state, or output when only an observer
         # listens, see _ready): the others are then off the loop's critical path
@@ -204,6 +219,8 @@ class PlantNode(ManagedNode):
         """
         if not self.armed:
             return False
+        if self.joint_io is not None:   # ros2_control joint mode
+            return self.joint_io.ready()
         n_state = self.count_subscribers(self.resolve_topic_name("state"))
         self.output_first = n_state == 0   # output feedback only: an observer waits for y
         consumers = n_state + self.count_subscribers(self.resolve_topic_name("output"))
@@ -255,6 +272,8 @@ class PlantNode(ManagedNode):
 
     def _held_control(self) -> float:
         """Real time: the latest control, or stale_control once it is too old."""
+        if self.joint_io is not None:   # ros2_control joint mode: the held command
+            return self.joint_io.held_control()
         v = self.params.values
         timeout = v["control_timeout"]
         if timeout > 0.0 and time.monotonic() - self.last_control_rx > timeout:
@@ -299,13 +318,25 @@ class PlantNode(ManagedNode):
     def diagnostics(self):
         return [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
                 ("norm_x", float(np.linalg.norm(self.x)))] + self.timing.values() + \
-            self._latency_values()
+            self._latency_values() + (self.joint_io.diagnostics() if self.joint_io else [])
 
     def _latency_values(self):
         if not self.latency.count:
             return []
         return [("latency.samples", self.latency.count)] + [
             (f"latency.{k}", f"{v:.6g}") for k, v in self.latency.summary_ms().items()]
+
+
+    # -- ros2_control joint mode (interface: joint; pt_plant_sim.joint_mode) ------------------
+    def _setup_joint_interface(self, v: dict) -> bool:
+        """Create the joint interface when ``interface: joint``; whether it did."""
+        self.joint_io = None
+        jmap = check_plant_interface(v)
+        if jmap is None:
+            return False
+        self.pub_clock = None   # the joint mode's time is the ROS clock, as a robot's
+        self.joint_io = JointInterface(self, jmap)
+        return True
 
 
 def main(argv=None) -> int:

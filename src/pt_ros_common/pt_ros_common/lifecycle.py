@@ -135,9 +135,22 @@ class ManagedNode(LifecycleNode):
             self._outputs.append(pub.publisher.topic_name)
         return pub
 
-    def managed_input(self, topic: str, callback, qos) -> InputGuard:
+    def managed_lifecycle_publisher(self, msg_type, topic: str, qos, watch: bool = True):
+        """A lifecycle publisher of any message type (not of the wire convention: e.g. a
+        ros2_control command or ``sensor_msgs/JointState``); ``watch`` as for
+        :meth:`managed_publisher`.
+        """
+        pub = self.create_lifecycle_publisher(msg_type, topic, qos)
+        self._entities.append(("lifecycle_publisher", pub))
+        if watch:
+            self._outputs.append(pub.topic_name)
+        return pub
+
+    def managed_input(self, topic: str, callback, qos,
+                      msg_type=Float64MultiArray) -> InputGuard:
         """A subscription of an input topic whose callback runs only while the node is active
-        and the topic has no more publishers than ``expected_publishers``.
+        and the topic has no more publishers than ``expected_publishers`` (``msg_type``:
+        the wire convention's array unless given).
         """
         guard = InputGuard(self, self.health, self.resolve_topic_name(topic),
                            self.params.deployment["expected_publishers"])
@@ -147,7 +160,7 @@ class ManagedNode(LifecycleNode):
                 callback(msg)
 
         guard.subscription = self.managed("subscription", self.create_subscription(
-            Float64MultiArray, topic, on_message, qos))
+            msg_type, topic, on_message, qos))
         self.input_guards.append(guard)
         return guard
 

@@ -47,6 +47,7 @@ _TYPES = {
     "bool": ParameterType.PARAMETER_BOOL,
     "string": ParameterType.PARAMETER_STRING,
     "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY,
+    "string_array": ParameterType.PARAMETER_STRING_ARRAY,
 }
 
 
@@ -82,6 +83,8 @@ def descriptor_of(spec: ParamSpec) -> ParameterDescriptor:
 
 
 def _as_value(spec: ParamSpec, value: Any) -> Any:
+    if spec.kind == "string_array":
+        return [str(v) for v in value]
     return [float(v) for v in value] if spec.kind == "double_array" else value
 
 

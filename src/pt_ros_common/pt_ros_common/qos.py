@@ -2,7 +2,7 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["DATA_QOS", "STATUS_QOS", "data_qos"]
+__all__ = ["DATA_QOS", "STATUS_QOS", "COMMAND_QOS", "data_qos"]
 
 #: Data topics (state, output, state_estimate, control): reliable, volatile, last 10000 samples.
 #: A reliable writer drops a sample a slow reader has not acknowledged only when its history
@@ -18,6 +18,13 @@ DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
 STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+
+#: ros2_control commands (``<controller>/commands``) and ``joint_states``: what
+#: forward_command_controller and joint_state_broadcaster use (rclcpp's SystemDefaultsQoS,
+#: which Fast DDS makes reliable, volatile, keep last 10): the newest command is what counts.
+COMMAND_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
 
 
 def data_qos(reliability: str) -> QoSProfile:
