@@ -28,7 +28,7 @@
     ntv.r: 1
     ntv.k: 6.0
     ntv.k_post: 1.0
-    guard.freeze_before: 0.05
+    guard.freeze_before: 0.3
 /**/ros2_control_bridge:
   ros__parameters:
     joints: [joint1, joint2]

@@ -142,11 +142,8 @@ class BridgeNode(ManagedNode):
             return
         self.last_control_t = t
         self.last_control_rx = time.monotonic()
-        reason = self._zero_reason()
-        if reason is not None:
-            self._send_zero(reason, t)
-            return
-        self._publish(t, u, self.map.command(u), zeroed=False)
+        zeroed = self._zero_reason() is not None   # the control is known, not passed on
+        self._publish(t, u, self.map.zeros() if zeroed else self.map.command(u), zeroed)
 
     # -- outputs -----------------------------------------------------------------------------
     def _zero_reason(self) -> Optional[str]:
@@ -176,12 +173,13 @@ class BridgeNode(ManagedNode):
             self.health.set_state(DiagnosticStatus.OK, "running")
             self.zero_reason = None
 
-    def _send_zero(self, reason: str, t: Optional[float] = None) -> None:
+    def _send_zero(self, reason: str) -> None:
+        """Command 0 now (stamped in ~/status with the last state's time)."""
         if reason.startswith("joint_states:"):
             self.zero_reason = "last joint sample invalid"
         elif reason in ("stale_joint", "stale_control"):
             self.zero_reason = reason
-        t = t if t is not None else (self.last_t if self.last_t is not None else 0.0)
+        t = self.last_t if self.last_t is not None else 0.0
         self._publish(t, 0.0, self.map.zeros(), zeroed=True)
 
     def _publish(self, t: float, u: float, data: list[float], zeroed: bool) -> None:
