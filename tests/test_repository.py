@@ -68,7 +68,7 @@ def test_launch_files_name_real_packages_and_examples(launch):
     started = re.findall(r'node\("(\w+)", "(\w+)", "(\w+)"', helper)
     started += re.findall(r'Node\(package="(\w+)", executable="(\w+)",\s+name="(\w+)"', helper)
     assert {exe for _, exe, _ in started} == {"record_node", "controller_node", "observer_node",
-                                              "plant_node", "lifecycle_manager"}
+                                              "plant_node", "lifecycle_manager", "bridge_node"}
     for pkg, exe, _ in started:
         assert exe in _entry_points(pkg), f"{pkg} has no executable {exe}"
 
@@ -113,7 +113,8 @@ TOOLING = {"setuptools"}
 #: Needed at run time without an import statement: message packages the recorder loads by
 #: type name (the loop's topics), executables the launch file starts.
 RUNTIME_ONLY = {"pt_bag": {"std_msgs", "rosgraph_msgs", "diagnostic_msgs"},
-                "pt_bringup": {"pt_plant_sim", "pt_observer", "pt_controller"}}
+                "pt_bringup": {"pt_plant_sim", "pt_observer", "pt_controller",
+                               "pt_ros2_control_bridge"}}
 
 
 def _imports(paths) -> set[str]:

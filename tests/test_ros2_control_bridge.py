@@ -195,3 +195,33 @@ def test_plant_joint_mode_drops_commands_a_forward_controller_rejects(ros):
     np.testing.assert_allclose(np.diff(v), 2.0 / 200.0, rtol=0, atol=1e-12)
     assert joints[-1].effort[0] == J * 2.0 and joints[-1].position[1] == 0.0
     assert alive(ros) == ["plant_node"]
+
+
+# -- ros2 launch pt_bringup pt_control.launch.py robot:=true (the real CLI, tests/cli_harness) --
+def test_ros2_launch_robot_runs_the_ros2_control_loop(cli):
+    from cli_harness import assert_clean, started_pids, wait_status
+    state = cli.ros.collect("state")
+    status = cli.ros.collect("/plant/status")
+    p = cli.launch("robot:=true")
+    wait_status(cli.ros, status, lambda d: d[2] == 1.0, 180.0, "the robot episode to end")
+    spin_for(cli.ros, 2.0)
+    rc, _ = cli.interrupt(p)
+    out = cli.output(p)
+    assert rc == 0, out[-4000:]
+    assert_clean(out, "ros2 launch robot:=true")
+    assert len(started_pids(out)) == 4      # controller, bridge, plant, lifecycle manager
+    assert "bridge_node" in out and "observer_node" not in out
+    t, x = samples_by_time(state)
+    norm = np.linalg.norm(x, axis=1)
+    print(f"\nros2 launch robot:=true: {len(t)} states, ||x|| {norm[0]:.3g} -> {norm[-1]:.3g}")
+    # as the DDS test above: real time, converged, not exact (measured 4e-9 here)
+    assert t[-1] > 5.5 and norm[0] > 0.9 and norm[-1] < 0.2 * norm[0]
+
+
+def test_ros2_launch_robot_refuses_an_example_and_a_loop_that_does_not_fit(cli):
+    p = cli.launch("robot:=true", "example:=3")
+    assert p.wait(60) != 0 and "not example:=3" in cli.output(p)
+    p = cli.launch("robot:=true", "config:=example3_smc_tp2", name="launch2")
+    assert p.wait(60) != 0
+    out = cli.output(p)
+    assert "plant.interface: must be joint" in out and "process started" not in out, out[-3000:]

@@ -9,7 +9,10 @@ Launch arguments: ``example`` (``1``, ``1-guas``, ``1-song``, ``2``, ``2-noise``
 in pt_bringup/config or a path; wins over ``example``), ``record`` (``record_node`` writes
 every topic of the loop into ``bag``, default a new ``rosbag2_YYYY_MM_DD-HH_MM_SS``
 directory), ``namespace``, ``use_sim_time``, ``log_level``, ``realtime`` (``lockstep:
-false``: every node on its own ``rate_hz`` timer).
+false``: every node on its own ``rate_hz`` timer), ``robot`` (the ros2_control loop: the
+plant's joint mode, a simulated robot, <-> ``ros2_control_bridge`` <-> controller, in real
+time; parameters from ``config``, default :data:`ROBOT_CONFIG`, checked by
+:func:`pt_core.joint.check_robot_loop`; ``example`` is not used).
 
 The parameter file is checked with pt_core before any node starts: a missing file, an
 unknown example or a value that breaks a rule ends the launch at once with exit code 1,
@@ -39,7 +42,12 @@ ARGUMENTS = {
     "use_sim_time": ("false", "nodes read the plant's /clock as their ROS time"),
     "log_level": ("info", "log level of every node: debug | info | warn | error | fatal"),
     "realtime": ("false", "true: lockstep false, every node on its own rate_hz timer"),
+    "robot": ("false", "true: plant in joint mode (a simulated ros2_control robot) + "
+                       "ros2_control_bridge + controller, real time; parameters from config:= "
+                       "(default robot_joint_effort), not example:="),
 }
+#: The parameter file of ``robot:=true`` without ``config:=``.
+ROBOT_CONFIG = "robot_joint_effort"
 
 _TRUE = ("true", "1", "yes", "on")
 
@@ -66,9 +74,14 @@ def _nodes(context):
         return LaunchConfiguration(name).perform(context).strip()
 
     config = arg("config")
+    robot = _flag(context, "robot")
+    if robot:
+        config = _robot_config(config, arg("example"))
     try:
         params = resolve_config("" if config else arg("example"), config)
         cfg = ClosedLoopConfig.from_file(str(params))
+        if robot:
+            _check_robot(params, cfg)
     except ValueError as exc:
         raise RuntimeError(f"pt_control.launch.py: {exc}") from None
     record, realtime = _flag(context, "record"), _flag(context, "realtime")
@@ -92,8 +105,12 @@ def _nodes(context):
     node("pt_controller", "controller_node", "controller", parameters=[str(params), overrides])
     if cfg.uses_observer:
         node("pt_observer", "observer_node", "observer", parameters=[str(params), overrides])
+    if robot:
+        node("pt_ros2_control_bridge", "bridge_node", "ros2_control_bridge",
+             parameters=[str(params), overrides])
     node("pt_plant_sim", "plant_node", "plant", parameters=[str(params), overrides])
-    order = [n for n in ("record_node", "observer", "controller", "plant") if n in nodes]
+    order = [n for n in ("record_node", "observer", "controller", "ros2_control_bridge",
+                         "plant") if n in nodes]
     manager = Node(package="pt_bringup", executable="lifecycle_manager",
                    name="lifecycle_manager", exec_name="lifecycle_manager", **common,
                    parameters=[{"configure": list(nodes), "activate": order}])
@@ -102,6 +119,23 @@ def _nodes(context):
         actions.append(RegisterEventHandler(OnProcessExit(
             target_action=action, on_exit=lambda event, ctx, name=name: _exited(name, event, ctx))))
     return actions
+
+
+def _robot_config(config: str, example: str) -> str:
+    """``robot:=true``: the parameter file (``config``, default :data:`ROBOT_CONFIG`)."""
+    if example != ARGUMENTS["example"][0]:
+        raise RuntimeError(f"pt_control.launch.py: robot:=true takes its parameters from "
+                           f"config:= (default {ROBOT_CONFIG}), not example:={example}")
+    return config or ROBOT_CONFIG
+
+
+def _check_robot(params, cfg) -> None:
+    """The file's plant (joint mode), bridge and controller make a ros2_control loop."""
+    from pt_core.joint import BRIDGE, check_robot_loop
+    from pt_core.nodes import resolve_params
+    from pt_core.paramfile import load_params_file
+    bridge = resolve_params(BRIDGE, load_params_file(str(params))[BRIDGE])
+    check_robot_loop(cfg.plant, cfg.controller, bridge)
 
 
 def blocked_start_prefix() -> str:
