@@ -163,9 +163,9 @@ def test_plant_joint_mode_bridge_and_controller_converge_in_real_time(ros):
           f"{final:.3g}, max |tau| = {np.max(np.abs(every[:, 0])):.3g}")
     assert t[0] == 0.0 and norm[0] > 0.9
     # wall-clock timing and 1-2 periods of delay through three processes: the final norm
-    # depends on the load (measured 7e-9 to 8e-7 with the other helpers' tests running; 0.13
-    # and 0.15 with three CPU-bound processes more on the 2 cores, 25 % of the states lost):
-    # converged, not exact, the bound of test_closed_loop's real-time test
+    # depends on the load (measured 5e-9 to 8e-7 with other test suites running; 6.5e-9 and
+    # 0.13 with three CPU-bound processes more on the 2 cores, 25 % of the states lost):
+    # converged, not exact; the bound of test_closed_loop's real-time test
     assert t[-1] > 5.5 and final < 0.2 * norm[0]
     _, _, d = wait_diagnostics(ros, diag, "/plant", lambda lvl, msg, v: v.get("done") == "True",
                                10.0, "the plant's diagnostics after the episode")
