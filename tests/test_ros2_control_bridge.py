@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -133,11 +134,24 @@ def test_bridge_maps_the_joint_and_drops_bad_joint_states_with_command_zero(ros)
     assert proc.poll() is None and alive(ros) == ["bridge_node"]
 
 
-def test_plant_joint_mode_bridge_and_controller_converge_in_real_time(ros):
-    params = derived_params(ROBOT, ros.tmp / "robot.yaml", plant={"autostart": False})
+#: The loop's variants: the shipped effort joint (n = 2), and a velocity joint (n = 1).
+VARIANTS = {
+    "effort": ({"plant": {"autostart": False}}, "effort_controller"),
+    "velocity": ({"/**": {"order": 1, "system.a": [0.0], "system.c": [1.0]},
+                  "plant": {"autostart": False, "x0": [1.0],
+                            "controller_name": "velocity_controller"},
+                  BRIDGE: {"controller_name": "velocity_controller"},
+                  "controller": {"ntv.k": 3.0}}, "velocity_controller"),
+}
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_plant_joint_mode_bridge_and_controller_converge_in_real_time(ros, variant):
+    changes, controller_name = VARIANTS[variant]
+    params = derived_params(ROBOT, ros.tmp / "robot.yaml", **changes)
     state = ros.collect("state")
     joints = ros.collect("joint_states", JointState)
-    commands = ros.collect("effort_controller/commands")
+    commands = ros.collect(f"{controller_name}/commands")
     status = ros.collect("/plant/status")
     diag = ros.collect("/diagnostics", DiagnosticArray)
     ros.start("pt_controller", "controller_node", params)
@@ -156,11 +170,12 @@ def test_plant_joint_mode_bridge_and_controller_converge_in_real_time(ros):
     i = list(last.name).index("joint1")
     assert list(last.name) == ["joint1", "joint2"] and last.position[1] == 0.0
     q = np.array([[m.position[i], m.velocity[i]] for m in joints[:]])
-    assert np.all(np.isfinite(q))
+    assert np.all(np.isfinite(q)) and len(last.effort) == (2 if variant == "effort" else 0)
     every = np.array([list(c.data) for c in commands])
     assert np.all(np.isfinite(every)) and set(every[:, 1]) == {0.0}
-    print(f"\nrobot loop: {len(t)} states over t = [{t[0]}, {t[-1]}] s, ||x|| {norm[0]:.3g} -> "
-          f"{final:.3g}, max |tau| = {np.max(np.abs(every[:, 0])):.3g}")
+    print(f"\nrobot loop ({variant}): {len(t)} states over t = [{t[0]}, {t[-1]}] s, "
+          f"||x|| {norm[0]:.3g} -> {final:.3g}, max |command| = "
+          f"{np.max(np.abs(every[:, 0])):.3g}")
     assert t[0] == 0.0 and norm[0] > 0.9
     # wall-clock timing and 1-2 periods of delay through three processes: the final norm
     # depends on the load (measured 5e-9 to 8e-7 with other test suites running; 6.5e-9 and
