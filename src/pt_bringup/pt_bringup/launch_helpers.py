@@ -11,8 +11,9 @@ Launch arguments: ``example`` (``1``, ``1-guas``, ``1-song``, ``2``, ``2-noise``
 ``rosbag2_YYYY_MM_DD-HH_MM_SS`` directory), ``namespace``, ``use_sim_time``,
 ``log_level``, ``realtime`` (``lockstep: false``: every node on its own ``rate_hz``
 timer), ``robot`` (the ros2_control loop: the plant's joint mode, a simulated robot,
-<-> ``ros2_control_bridge`` <-> controller, in real time; parameters from ``config``, default :data:`ROBOT_CONFIG`, checked by
-:func:`pt_core.joint.check_robot_loop`; ``example`` is not used).
+<-> ``ros2_control_bridge`` <-> controller, in real time; parameters from ``config``,
+default :data:`ROBOT_CONFIG`, checked by :func:`pt_core.joint.check_robot_loop`;
+``example`` is not used).
 
 The parameter file is checked with pt_core before any node starts: a missing file, an
 unknown example or a value that breaks a rule ends the launch at once with exit code 1,
