@@ -24,5 +24,6 @@ setup(
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={"console_scripts": ["demo = pt_bringup.demo:main",
-                                     "lifecycle_manager = pt_bringup.lifecycle_manager:main"]},
+                                     "lifecycle_manager = pt_bringup.lifecycle_manager:main",
+                                     "pt_composed = pt_bringup.composed:main"]},
 )

@@ -2,6 +2,7 @@
 
     ros2 launch pt_bringup pt_control.launch.py example:=1 [config:=FILE] [record:=true]
         [bag:=DIR] [namespace:=NS] [use_sim_time:=true] [log_level:=debug] [realtime:=true]
+        [composed:=true]
 
 See pt_bringup.launch_helpers for what each argument does.
 """

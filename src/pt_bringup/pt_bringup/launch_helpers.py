@@ -9,7 +9,9 @@ Launch arguments: ``example`` (``1``, ``1-guas``, ``1-song``, ``2``, ``2-noise``
 in pt_bringup/config or a path; wins over ``example``), ``record`` (``record_node`` writes
 every topic of the loop into ``bag``, default a new ``rosbag2_YYYY_MM_DD-HH_MM_SS``
 directory), ``namespace``, ``use_sim_time``, ``log_level``, ``realtime`` (``lockstep:
-false``: every node on its own ``rate_hz`` timer).
+false``: every node on its own ``rate_hz`` timer), ``composed`` (plant, observer and
+controller in one process, :mod:`pt_bringup.composed`; the lifecycle manager brings them up
+the same way).
 
 The parameter file is checked with pt_core before any node starts: a missing file, an
 unknown example or a value that breaks a rule ends the launch at once with exit code 1,
@@ -39,6 +41,8 @@ ARGUMENTS = {
     "use_sim_time": ("false", "nodes read the plant's /clock as their ROS time"),
     "log_level": ("info", "log level of every node: debug | info | warn | error | fatal"),
     "realtime": ("false", "true: lockstep false, every node on its own rate_hz timer"),
+    "composed": ("false", "true: plant, observer and controller as nodes of one process "
+                          "(pt_composed), same names, topics and parameters"),
 }
 
 _TRUE = ("true", "1", "yes", "on")
@@ -89,14 +93,23 @@ def _nodes(context):
         bag = arg("bag") or _dt.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
         node("pt_bag", "record_node", "record_node", arguments=["--out", bag],
              parameters=[{k: v for k, v in overrides.items() if k != "lockstep"}])
-    node("pt_controller", "controller_node", "controller", parameters=[str(params), overrides])
-    if cfg.uses_observer:
-        node("pt_observer", "observer_node", "observer", parameters=[str(params), overrides])
-    node("pt_plant_sim", "plant_node", "plant", parameters=[str(params), overrides])
-    order = [n for n in ("record_node", "observer", "controller", "plant") if n in nodes]
+    loop = ["controller"] + (["observer"] if cfg.uses_observer else []) + ["plant"]
+    if _flag(context, "composed"):   # no name=: it would rename every node of the process
+        nodes["pt_composed"] = Node(package="pt_bringup", executable="pt_composed",
+                                    exec_name="pt_composed", **common,
+                                    parameters=[str(params), overrides])
+    else:
+        node("pt_controller", "controller_node", "controller",
+             parameters=[str(params), overrides])
+        if cfg.uses_observer:
+            node("pt_observer", "observer_node", "observer", parameters=[str(params), overrides])
+        node("pt_plant_sim", "plant_node", "plant", parameters=[str(params), overrides])
+    managed = [n for n in nodes if n != "pt_composed"] + \
+        (loop if "pt_composed" in nodes else [])
+    order = [n for n in ("record_node", "observer", "controller", "plant") if n in managed]
     manager = Node(package="pt_bringup", executable="lifecycle_manager",
                    name="lifecycle_manager", exec_name="lifecycle_manager", **common,
-                   parameters=[{"configure": list(nodes), "activate": order}])
+                   parameters=[{"configure": managed, "activate": order}])
     actions: list = list(nodes.values()) + [manager]
     for name, action in [*nodes.items(), ("lifecycle_manager", manager)]:
         actions.append(RegisterEventHandler(OnProcessExit(

@@ -7,9 +7,14 @@ computed from, and u), ``~/status`` ("t,phase,mu,u,u_raw,saturated,stale") and
 
 Lockstep (``lockstep: true``): one control per input sample, published from
 the subscription callback, so the closed loop is deterministic.  Real time:
-a ``rate_hz`` timer evaluates the law on the latest input.  The law is
-evaluated at the input's sample time, so tp counts from the episode start
-(t = 0 of the plant).  Parameter changes (``ros2 param set /controller
+the law is evaluated on the arrival of each input (``trigger: input``) or on
+a ``rate_hz`` timer on the latest input (``trigger: timer``); with
+``latency.compensation: model`` the input is first predicted forward to the
+time its control will act (:mod:`pt_core.predict`; a sample that must not be
+predicted is counted as ``events.no_prediction.<cause>`` on /diagnostics).
+The control is stamped with the input's sample time; the law runs at that
+time (or the predicted one), so tp counts from the episode start (t = 0 of
+the plant).  Parameter changes (``ros2 param set /controller
 ntv.k 8.0``) are validated by pt_core and take effect at the next sample.
 
 Lifecycle (:mod:`pt_ros_common.lifecycle`): ``configure`` builds the law
@@ -24,6 +29,7 @@ from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing i
 
 import math  # noqa: E402
 import time  # noqa: E402
+from collections import deque  # noqa: E402
 from typing import Optional  # noqa: E402
 
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
@@ -31,11 +37,12 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.config import build_controller  # noqa: E402
+from pt_core.predict import MAX_PERIODS, ApplicationDelay, ModelPredictor  # noqa: E402
 from pt_core.schedule import PHASE_NAMES  # noqa: E402
 from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
-from pt_ros_common.qos import STATUS_QOS, data_qos  # noqa: E402
+from pt_ros_common.qos import STATUS_QOS, data_qos, input_qos  # noqa: E402
 
 STATUS_LABELS = ["t", "phase", "mu", "u", "u_raw", "saturated", "stale"]
 
@@ -55,6 +62,7 @@ class ControllerNode(ManagedNode):
         self.last_out = None
         self.last_rx = 0.0
         self.stale = False
+        self._clear_prediction()
 
     # -- lifecycle ---------------------------------------------------------------------------
     def setup(self, built) -> None:
@@ -67,15 +75,20 @@ class ControllerNode(ManagedNode):
         self.pub = self.managed_publisher("control", ["t", "u"], qos)
         self.status_pub = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
-        self.managed_input(self.topic, self._on_input, qos)
+        self.managed_input(self.topic, self._on_input,
+                           input_qos(self.params.deployment["qos.reliability"], self.lockstep))
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
+        self._setup_prediction(v)
         self._clear()
         self.get_logger().info(
             f"law={v['law']} feedback={self.topic} n={v['order']} tp={v['tp']} "
-            f"lockstep={self.lockstep}")
+            f"lockstep={self.lockstep}" + ("" if self.lockstep else
+                                           f" trigger={v['trigger']} latency.compensation="
+                                           f"{v['latency.compensation']}"))
 
     def start(self) -> None:
         if not self.lockstep:
+            # trigger: timer evaluates the law on it; trigger: input only checks staleness
             self._timer = self.create_timer(1.0 / self.params.values["rate_hz"], self._tick,
                                             clock=WALL)
 
@@ -97,6 +110,8 @@ class ControllerNode(ManagedNode):
 
     def on_params(self, values: dict, built) -> None:
         self.law = built  # used from the next sample on
+        if self.delay is not None:
+            self.delay.fixed = values["latency.periods"]
 
     # -- inputs ----------------------------------------------------------------------------
     def _on_reset(self, request, response):
@@ -113,24 +128,34 @@ class ControllerNode(ManagedNode):
         t, x = res
         if t == 0.0 and self.last_t not in (None, 0.0):
             self.health.event("new_episode", "input time restarted at 0")
+            self._clear_prediction()
         self.last_input = (t, x)
         self.last_rx = time.monotonic()
         if self.lockstep:
             self._evaluate(t, x)
+        else:
+            self._realtime_input(t, x)
 
     def _tick(self) -> None:
-        """Real time: the law on the latest input, or the safe control when it is stale."""
+        """Real time: the safe control when the input is stale, else (``trigger: timer``) the
+        law on the latest input.
+        """
         if self.last_input is None:
             return
         timeout = self.params.values["input_timeout"]
         if timeout > 0.0 and time.monotonic() - self.last_rx > timeout:
             self._publish_stale(self.last_input[0], timeout)
             return
+        if self.on_input:
+            return
+        self._fresh()
+        self._evaluate(*self.last_input)
+
+    def _fresh(self) -> None:
         if self.stale:
             self.stale = False
             self.health.set_state(DiagnosticStatus.OK, "running")
             self.health.event("input_fresh", "input fresh again; law resumed")
-        self._evaluate(*self.last_input)
 
     def _publish_stale(self, t: float, timeout: float) -> None:
         action = self.params.values["stale_action"]
@@ -144,8 +169,9 @@ class ControllerNode(ManagedNode):
         self.status_pub.publish(t, [-1.0, 0.0, u, u, 0.0, 1.0])
 
     def _evaluate(self, t: float, x: list[float]) -> None:
+        t_law, x_law = (t, x) if self.lockstep else self._predicted(t, x)
         try:
-            out = self.law.compute(t, x)
+            out = self.law.compute(t_law, x_law)
         except Exception as exc:  # a law must never take the node down
             self.health.drop(f"{self.topic}:law_error", repr(exc))
             return
@@ -160,6 +186,8 @@ class ControllerNode(ManagedNode):
             self.health.event("saturated", f"|u_raw| = {abs(out.u_raw):.6g} > u_max")
         self.last_t = t
         self.last_out = out
+        if self._sent is not None:
+            self._sent.append((t, u))
         self.pub.publish(t, [u])
         self.status_pub.publish(
             t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0])
@@ -169,7 +197,71 @@ class ControllerNode(ManagedNode):
         return [("t", self.last_t), ("phase", PHASE_NAMES.get(out.phase) if out else None),
                 ("input_stale", self.stale),
                 ("mu", out.mu if out else None), ("u", out.u if out else None),
-                ("law", self.params.values["law"])]
+                ("law", self.params.values["law"])] + self._prediction_values()
+
+    # -- real time: input trigger and latency compensation (pt_core.predict) -----------
+    def _setup_prediction(self, v: dict) -> None:
+        """The model predictor and the delay estimate of real time (none in lockstep)."""
+        self.on_input = v["trigger"] == "input"
+        self.predictor = self.delay = None
+        if not self.lockstep:
+            dt = 1.0 / v["rate_hz"]
+            self.predictor = ModelPredictor(v["system.a"], dt)
+            self.delay = ApplicationDelay(dt, v["latency.periods"])
+
+    def _clear_prediction(self) -> None:
+        self.arrival_cause: Optional[str] = None
+        self.predicted = 0
+        self.periods: Optional[int] = None
+        self._sent = deque(maxlen=MAX_PERIODS + 2) if not getattr(self, "lockstep", True) \
+            else None
+        if getattr(self, "delay", None) is not None:
+            self.delay.reset()
+
+    def _realtime_input(self, t: float, x: list[float]) -> None:
+        """Real time: note the input's arrival (for the delay); ``trigger: input``: answer it."""
+        self.arrival_cause = self.delay.observe(t, self.last_rx)
+        if self.on_input:
+            self._fresh()
+            self._evaluate(t, x)
+
+    def _predicted(self, t: float, x: list[float]) -> tuple[float, list[float]]:
+        """``(t + m dt, x predicted there)`` with ``latency.compensation: model``; the
+        input itself when not compensating or when this sample must not be predicted (the
+        cause counted as ``no_prediction.<cause>``).
+        """
+        if self.params.values["latency.compensation"] == "none":
+            return t, x
+        cause = self.arrival_cause
+        m = None
+        if cause is None:
+            m, cause = self.delay.periods(t, time.monotonic())
+        if cause is None:
+            dt = self.predictor.dt
+            controls = [self._sent_for(t - (m - i) * dt) for i in range(m)]
+            xp = self.predictor.predict(x, controls)
+            if all(map(math.isfinite, xp)):
+                self.predicted += 1
+                self.periods = m
+                return t + m * dt, xp
+            cause = "not_finite"
+        self.health.event(f"no_prediction.{cause}", f"input t = {t}: law on the input as is")
+        return t, x
+
+    def _sent_for(self, t: float) -> float:
+        """The control last sent for a sample at or before ``t`` (what the plant holds in the
+        period it acts; 0 before the first, as the plant starts with u = 0).
+        """
+        eps = 1e-9 * self.predictor.dt
+        for ts, u in reversed(self._sent):
+            if ts <= t + eps:
+                return u
+        return 0.0
+
+    def _prediction_values(self):
+        if self.lockstep:
+            return []
+        return [("prediction.samples", self.predicted), ("prediction.periods", self.periods)]
 
 
 def main(argv=None) -> int:

@@ -15,6 +15,7 @@ from typing import Any, Mapping, Optional
 
 from . import observer as _observer
 from . import plant as _plant
+from . import predict as _predict
 from .control import U_MAX
 from .params import COMMON, ORDER, ParamSpec
 from .registry import LAWS, law
@@ -73,7 +74,7 @@ _OWN: dict[str, tuple[ParamSpec, ...]] = {
                               LOCKSTEP_TIMEOUT, PUBLISH_CLOCK),
     "observer": _observer.PARAMS + (OBSERVER_INPUT_TIMEOUT,),
     "controller": (LAW, FEEDBACK, TP, U_MAX, CONTROLLER_INPUT_TIMEOUT, STALE_ACTION,
-                   GUARD_SWITCH, GUARD_FREEZE),
+                   GUARD_SWITCH, GUARD_FREEZE) + _predict.PARAMS,
 }
 
 

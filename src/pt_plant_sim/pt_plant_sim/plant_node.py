@@ -21,7 +21,13 @@ only when the control stamped t_k arrives; if none comes within
 ``lockstep_timeout`` (wall clock) the sample is published again.  The loop is
 then deterministic under any CPU load and runs as fast as the nodes answer
 (not at ``rate_hz``).  Real time: a wall-clock ``rate_hz`` timer advances the
-plant with the latest control received.  When the episode ends (``duration``)
+plant with the latest control received, and simulated time keeps wall time:
+a tick that comes late (a loaded machine) first integrates the periods it
+missed with the control held, so sample k is the state at k / rate_hz
+seconds of wall time after the episode's start; those samples are not
+published, and ``/diagnostics`` counts them (``timer.caught_up_periods``;
+a gap of more than :data:`MAX_CATCH_UP_S` is not integrated but re-phased,
+``events.clock_jump``).  When the episode ends (``duration``)
 the plant publishes its last sample once, says so on ``~/status`` (done = 1)
 and ``/diagnostics``, and stays silent until a reset.
 
@@ -51,13 +57,16 @@ from pt_ros_common.health import DurationHistogram, TimerStats  # noqa: E402
 from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
-from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos  # noqa: E402
+from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos, input_qos  # noqa: E402
 
 STATUS_LABELS = ["t", "k", "done", "u", "stale"]
 SENT_RING = 256   # publish times of the last samples, for the loop latency
 #: How long an episode waits for the graph's subscribers to be matched before it starts anyway
 #: (a subscriber with an incompatible QoS or type is never matched).
 MATCH_WAIT_S = 5.0
+#: Real time: a tick later than this is a clock jump (suspend, debugger), not load: the plant
+#: re-phases its wall clock instead of integrating the whole gap.
+MAX_CATCH_UP_S = 1.0
 
 
 class PlantNode(ManagedNode):
@@ -84,7 +93,8 @@ class PlantNode(ManagedNode):
                                                  watch=False)
         self.pub_clock = (self.managed("lifecycle_publisher", self.create_lifecycle_publisher(
             ClockMsg, "/clock", DATA_QOS)) if v["publish_clock"] else None)
-        self.managed_input("control", self._on_control, qos)
+        self.managed_input("control", self._on_control,
+                           input_qos(self.params.deployment["qos.reliability"], self.lockstep))
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
         self.armed = v["autostart"]
         self.timing = TimerStats(self.dt)
@@ -100,6 +110,7 @@ class PlantNode(ManagedNode):
             self._timer = self.create_timer(self.dt, self._tick, clock=WALL)
         if self.started and not self.done:
             self.last_publish = -1e9   # resume: re-send the sample we stopped at
+        self.wall0 = None   # real time: wall time counts again from this activation
 
     def stop(self) -> None:
         if self._timer is not None:
@@ -124,6 +135,7 @@ class PlantNode(ManagedNode):
         self.stale = False
         self.timing.reset()
         self.latency.reset()
+        self._reset_wall_clock()
         self._sent: list = [(None, 0.0)] * SENT_RING   # (k, monotonic time of publishing k)
         self._answered = -1                             # last k whose first control came
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
@@ -249,9 +261,50 @@ class PlantNode(ManagedNode):
                 return
             self.started = True
             self.last_control_rx = time.monotonic()   # control timeouts count from the start
-        self.timing.tick(time.monotonic())
+        now = time.monotonic()
+        self.timing.tick(now)
+        if not self._keep_wall_time(now):
+            return
         self._publish_sample()
         self._advance(self._held_control())
+
+    # -- real time: simulated time keeps wall time --------------------------------------------
+    def _reset_wall_clock(self) -> None:
+        self.wall0: Optional[float] = None   # monotonic time of sample 0 (None: next tick)
+        self.caught_up = 0                   # periods integrated without being published
+        self.catch_ups = 0                   # ticks that had to catch up
+        self.early_ticks = 0                 # ticks skipped: the plant was ahead of wall time
+
+    def _keep_wall_time(self, now: float) -> bool:
+        """Integrate, with the control held, the whole periods a late tick missed.
+
+        Sample k is due at ``wall0 + k dt``.  Returns False when this tick is not to publish:
+        the episode ended while catching up, or the tick came more than half a period early
+        (a timer that fires its missed calls back to back: the plant is already there).
+        """
+        if self.wall0 is None:
+            self.wall0 = now - self.k * self.dt
+            return True
+        lag = (now - self.wall0) / self.dt - self.k   # periods late (jitter: |lag| < 1)
+        if lag < -0.5:
+            self.early_ticks += 1
+            return False
+        behind = int(lag)
+        if behind <= 0:
+            return True
+        if behind * self.dt > MAX_CATCH_UP_S:
+            self.health.event("clock_jump", f"tick {behind * self.dt:.3f} s late at t = "
+                                            f"{self.t}: wall clock re-phased, not integrated")
+            self.wall0 = now - self.k * self.dt
+            return True
+        u = self._held_control()
+        self.catch_ups += 1
+        for _ in range(behind):
+            self._advance(u)
+            self.caught_up += 1
+            if self.done:
+                return False
+        return True
 
     def _held_control(self) -> float:
         """Real time: the latest control, or stale_control once it is too old."""
@@ -299,7 +352,13 @@ class PlantNode(ManagedNode):
     def diagnostics(self):
         return [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
                 ("norm_x", float(np.linalg.norm(self.x)))] + self.timing.values() + \
-            self._latency_values()
+            self._latency_values() + self._wall_time_values()
+
+    def _wall_time_values(self):
+        if self.lockstep:
+            return []
+        return [("timer.caught_up_periods", self.caught_up), ("timer.catch_ups", self.catch_ups),
+                ("timer.early_ticks", self.early_ticks)]
 
     def _latency_values(self):
         if not self.latency.count:

@@ -26,7 +26,7 @@ from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 from .realtime import set_fifo_priority  # noqa: E402
 
-__all__ = ["run_node", "spin_until_stopped"]
+__all__ = ["run_node", "run_nodes", "spin_until_stopped"]
 
 LOG_EVERY_S = 5.0
 
@@ -73,33 +73,62 @@ def spin_until_stopped(executor, node, context=None) -> None:
 
 def run_node(factory: Callable[[], "rclpy.node.Node"], argv: Sequence[str] | None = None) -> int:
     """Init rclpy, build the node, bring it up (unless managed), spin, shut it down."""
+    return run_nodes([factory], argv)
+
+
+def run_nodes(factories: Sequence[Callable[..., "rclpy.node.Node"]],
+              argv: Sequence[str] | None = None) -> int:
+    """:func:`run_node` for several nodes in one process, on one executor.
+
+    The nodes are built in order; a factory that takes an argument is given the nodes
+    built before it (it may return None: that node is not wanted).  The first node's
+    ``executor`` and ``sched_priority`` are the process's.  Each node that manages itself is
+    configured and activated in order; on the way out they are shut down in reverse order.
+    """
     signals.install()
     signals.STOP.running()
     if signals.STOP:
         return 0
     rclpy.init(args=list(sys.argv if argv is None else argv),
                signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    nodes: list = []
     try:
-        node = factory()
-        executor = make_executor(node.params.deployment["executor"])
-        executor.add_node(node)
-        _apply_sched_priority(node)
-        if node.params.deployment["managed"]:
+        for factory in factories:
+            node = factory(list(nodes)) if _takes_argument(factory) else factory()
+            if node is not None:
+                nodes.append(node)
+        first = nodes[0]
+        executor = make_executor(first.params.deployment["executor"])
+        for node in nodes:
+            executor.add_node(node)
+        _apply_sched_priority(first)
+        if any(node.params.deployment["managed"] for node in nodes):
             signals.end_with_parent()   # an interrupted launch may leave no one to stop it
-        elif node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
-            print(f"error: {node.get_name()}: {node.configure_error}", file=sys.stderr)
-            return 2
-        else:
+        for node in nodes:
+            if node.params.deployment["managed"]:
+                continue
+            if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                print(f"error: {node.get_name()}: {node.configure_error}", file=sys.stderr)
+                return 2
             node.trigger_activate()
-        spin_until_stopped(executor, node)
+        spin_until_stopped(executor, first)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             if node.state_label != "finalized" and rclpy.ok():
                 node.trigger_shutdown()
             node.destroy_node()
         rclpy.try_shutdown()
         signals.ignore_from_now_on()
     return 0
+
+
+def _takes_argument(factory) -> bool:
+    import inspect
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):
+        return False
+    return any(p.default is inspect.Parameter.empty
+               and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in params)

@@ -2,7 +2,7 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["DATA_QOS", "STATUS_QOS", "data_qos"]
+__all__ = ["DATA_QOS", "STATUS_QOS", "data_qos", "input_qos"]
 
 #: Data topics (state, output, state_estimate, control): reliable, volatile, last 10000 samples.
 #: A reliable writer drops a sample a slow reader has not acknowledged only when its history
@@ -26,3 +26,15 @@ def data_qos(reliability: str) -> QoSProfile:
            else ReliabilityPolicy.RELIABLE)
     return QoSProfile(history=DATA_QOS.history, depth=DATA_QOS.depth, reliability=rel,
                       durability=DATA_QOS.durability)
+
+
+def input_qos(reliability: str, lockstep: bool) -> QoSProfile:
+    """QoS of a loop input's subscription: :func:`data_qos` in lockstep (every sample is
+    answered); in real time a depth of 1, the newest sample only, so that a node that fell
+    behind answers the present and not a backlog of old samples (matched with the same
+    publishers: depth is not part of QoS compatibility).
+    """
+    qos = data_qos(reliability)
+    if not lockstep:
+        qos.depth = 1
+    return qos

@@ -1,0 +1,244 @@
+"""Latency compensation of the real-time loop: the plant model predicted forward.
+
+In real time the control computed from sample k (taken at t_k) reaches the plant a little
+later and is applied from the plant's next sample period on: from t_{k+m}, m >= 1 periods
+after the sample it was computed from.  Evaluating the law at (t_k, x_k) then acts with a
+state m periods old, and the gains of a prescribed-time law grow like 1/(tp - t): that age is
+what loses the prescribed time near tp.  With ``latency.compensation: model`` the controller
+predicts the state at the application time with the known model (eq. 1 without its unknown
+disturbance),
+
+.. math::
+
+    \\dot x = A x + B u,\\qquad A = J_n + e_n a^\\top,\\ B = e_n,
+
+integrated exactly over each period with the control the plant holds there (the controls
+already sent, zero-order hold):  x_{j+1} = Phi x_j + Gamma u_j with
+Phi = exp(A dt), Gamma = int_0^dt exp(A s) B ds (one matrix exponential of the augmented
+matrix [[A, B], [0, 0]]), and evaluates the law at (t_{k+m}, x_{k+m}).  The same for output
+feedback: the observer's estimate at t_k is predicted forward.
+
+:class:`ModelPredictor` holds that integrator; :class:`ApplicationDelay` measures m from
+the arrival times of the inputs alone (the plant's timer sets the pace: the earliest arrival
+relative to the sample time marks its tick) and says when a sample must not be predicted
+(duplicate, out of order, a jump of the sample clock, late, a delay estimate negative or
+beyond :data:`MAX_PERIODS`).  The controller then evaluates the law without prediction
+for that sample and counts the cause.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Optional, Sequence
+
+import numpy as np
+from scipy.linalg import expm
+
+from .params import SYSTEM_A, ParamSpec
+
+__all__ = ["ModelPredictor", "ApplicationDelay", "COMPENSATION", "PERIODS", "TRIGGER",
+           "PARAMS", "COMPENSATION_MODES", "TRIGGERS", "MAX_PERIODS"]
+
+COMPENSATION_MODES = ("none", "model")
+TRIGGERS = ("input", "timer")
+#: A delay estimate above this many sample periods is absurd: no prediction for that sample.
+MAX_PERIODS = 10
+
+COMPENSATION = ParamSpec(
+    "latency.compensation", "string", "model",
+    "Real time: none (evaluate the law on the input as it is) | model (predict the input "
+    "forward with the known model (system.a) and the controls already sent to the time the "
+    "control will be applied, and evaluate the law there). Lockstep ignores it.",
+    choices=COMPENSATION_MODES)
+PERIODS = ParamSpec(
+    "latency.periods", "int", 0,
+    "Real time, latency.compensation: model: periods from an input's sample time to the "
+    "application of the control computed from it (0 = measured by the controller from the "
+    "arrival times of its inputs).", lo=0, hi=MAX_PERIODS)
+TRIGGER = ParamSpec(
+    "trigger", "string", "input",
+    "Real time: input (compute on the arrival of each input: the plant's timer sets the "
+    "pace) | timer (compute on the controller's own rate_hz timer, on the latest input). "
+    "Lockstep always answers each input.", read_only=True, choices=TRIGGERS)
+#: The controller's parameters of this module (declared in :mod:`pt_core.nodes`).
+PARAMS = (COMPENSATION, PERIODS, TRIGGER)
+
+
+def _system(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    n = a.size
+    A = np.zeros((n, n))
+    A[np.arange(n - 1), np.arange(1, n)] = 1.0
+    A[n - 1, :] += a
+    B = np.zeros(n)
+    B[-1] = 1.0
+    return A, B
+
+
+def zoh_matrices(a: Sequence[float], h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(Phi, Gamma)`` of x(t + h) = Phi x(t) + Gamma u for the model with u held over h.
+
+    Both from one matrix exponential: exp([[A, B], [0, 0]] h) = [[Phi, Gamma], [0, 1]].
+    """
+    a = np.asarray(SYSTEM_A.check(list(map(float, a))), dtype=float)
+    if not (math.isfinite(h) and h >= 0.0):
+        raise ValueError(f"h: must be a finite time >= 0, got {h}")
+    A, B = _system(a)
+    n = a.size
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[:n, n] = B
+    E = expm(M * h)
+    return E[:n, :n], E[:n, n]
+
+
+class ModelPredictor:
+    """Exact zero-order-hold integrator of the model over whole sample periods.
+
+    Parameters
+    ----------
+    a : sequence of float
+        System vector (x_n' = a.x + u), length n (``system.a``).
+    dt : float
+        Sample period (s), > 0.
+    """
+
+    def __init__(self, a: Sequence[float], dt: float) -> None:
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: must be a finite period > 0, got {dt}")
+        self.a = np.asarray(SYSTEM_A.check(list(map(float, a))), dtype=float)
+        self.n = self.a.size
+        self.dt = float(dt)
+        Phi, Gamma = zoh_matrices(self.a, self.dt)
+        # plain floats: a few periods of a small state in a 1 kHz loop (numpy costs more)
+        self._phi = Phi.tolist()
+        self._gamma = Gamma.tolist()
+
+    def predict(self, x: Sequence[float], controls: Sequence[float]) -> list[float]:
+        """The state ``len(controls)`` periods after ``x``, control ``controls[i]`` held over
+        period i.
+
+        Raises
+        ------
+        ValueError
+            If ``x`` does not have n entries.
+        """
+        x = [float(v) for v in x]
+        if len(x) != self.n:
+            raise ValueError(f"x: must have length {self.n} (order n), got {len(x)}")
+        for u in controls:
+            u = float(u)
+            x = [_dot(row, x) + g * u for row, g in zip(self._phi, self._gamma)]
+        return x
+
+    def predict_over(self, x: Sequence[float], u: float, h: float) -> np.ndarray:
+        """The state a time ``h`` (any h >= 0) after ``x`` with ``u`` held (one expm)."""
+        Phi, Gamma = zoh_matrices(self.a, h)
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n,):
+            raise ValueError(f"x: must have length {self.n} (order n), got {x.size}")
+        return Phi @ x + Gamma * float(u)
+
+
+def _dot(row: Sequence[float], x: Sequence[float]) -> float:
+    acc = 0.0
+    for r, v in zip(row, x):
+        acc += r * v
+    return acc
+
+
+class ApplicationDelay:
+    """How many periods after its input's sample time a control will be applied.
+
+    The plant publishes sample k at its timer tick for t_k and, at the next tick, applies the
+    latest control it has.  The inputs arrive at monotonic times r_k; the smallest
+    ``r_j - t_j`` over the last ``window`` inputs (``base``) marks the wall time of a tick
+    plus the fastest delivery.  A control ready at ``ready`` is then ``ready - base - t_k``
+    (the age of its input, >= 0) after the tick of t_k and is applied at the first later tick:
+    ``m = floor(age / dt) + 1`` periods after t_k, unless ``fixed`` > 0 gives m.
+
+    Parameters
+    ----------
+    dt : float
+        Sample period (s).
+    fixed : int
+        0: measure; 1..:data:`MAX_PERIODS`: m is this (``latency.periods``).
+    window : int
+        Inputs over which the base is the minimum.
+    """
+
+    def __init__(self, dt: float, fixed: int = 0, window: int = 500) -> None:
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: must be a finite period > 0, got {dt}")
+        self.dt = float(dt)
+        self.fixed = PERIODS.check(fixed)
+        self.window = int(window)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every arrival (a new episode, a jump of the sample clock)."""
+        self._offsets: deque = deque()   # (t, r - t), increasing t, offsets increasing
+        self._n = 0
+        self.last_t: Optional[float] = None
+
+    def observe(self, t: float, received: float) -> Optional[str]:
+        """Record the input of sample time ``t`` received at monotonic ``received``.
+
+        Returns None when the input may be predicted, else the cause it may not:
+        ``"duplicate"`` (the same sample again), ``"out_of_order"`` (earlier than the last),
+        ``"clock_jump"`` (not a whole number of periods, at most :data:`MAX_PERIODS`, after
+        the last: the estimate starts again),
+        ``"not_finite"``.
+        """
+        if not (math.isfinite(t) and math.isfinite(received)):
+            return "not_finite"
+        last = self.last_t
+        if last is not None:
+            if t == last:
+                return "duplicate"
+            if t < last:
+                return "out_of_order"
+            steps = (t - last) / self.dt
+            if abs(steps - round(steps)) > 0.25 or steps > MAX_PERIODS + 0.5:
+                # not a whole number of periods on from the last (a gap of missed samples
+                # is one): the plant's clock jumped, the tick phase is measured again
+                self.reset()
+                self._push(t, received)
+                self.last_t = t
+                return "clock_jump"
+        self._push(t, received)
+        self.last_t = t
+        return None
+
+    def _push(self, t: float, received: float) -> None:
+        off = received - t
+        q = self._offsets
+        while q and q[-1][1] >= off:   # a monotone deque: the minimum is q[0]
+            q.pop()
+        q.append((t, off))
+        while q[0][0] < t - self.window * self.dt:
+            q.popleft()
+
+    @property
+    def base(self) -> Optional[float]:
+        """min(r_j - t_j) over the window (None before the first input)."""
+        return self._offsets[0][1] if self._offsets else None
+
+    def periods(self, t: float, ready: float) -> tuple[Optional[int], Optional[str]]:
+        """``(m, None)``: the control from sample ``t`` ready at ``ready`` acts m periods after
+        t; ``(None, cause)`` when no prediction is to be made: ``"no_estimate"``,
+        ``"negative_delay"`` (a clock anomaly), ``"late"`` (the input is more than
+        :data:`MAX_PERIODS` old: an absurd delay).
+        """
+        if self.fixed:
+            return self.fixed, None
+        base = self.base
+        if base is None:
+            return None, "no_estimate"
+        age = ready - base - t
+        if not math.isfinite(age) or age < -1e-9:
+            return None, "negative_delay"
+        m = int(max(age, 0.0) / self.dt) + 1
+        if m > MAX_PERIODS:
+            return None, "late"
+        return m, None
