@@ -49,9 +49,10 @@ def pingpong(seconds: float, executor: str, reliability: str = "reliable") -> di
 
 
 def lockstep(example: str, observer: bool, seconds: float, executor: str,
-             reliability: str = "reliable") -> dict:
+             reliability: str = "reliable", composed: bool = False) -> dict:
     """Steps per second of the lockstep loop, from the plant's own /diagnostics (k and the
-    stamp of two reports), so that no extra subscriber loads the loop.
+    stamp of two reports), so that no extra subscriber loads the loop.  ``composed``: all
+    nodes in one process (``pt_composed``).
     """
     from std_srvs.srv import Trigger
     with tempfile.TemporaryDirectory() as d:
@@ -62,10 +63,14 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
                              {"executor": executor, "qos.reliability": reliability},
                              {"duration": 1e6, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
-            nodes = {"controller": w.start([exe("pt_controller", "controller_node"), *ros], "c")}
-            if observer:
-                nodes["observer"] = w.start([exe("pt_observer", "observer_node"), *ros], "o")
-            nodes["plant"] = w.start([exe("pt_plant_sim", "plant_node"), *ros], "p")
+            if composed:
+                nodes = {"composed": w.start([exe("pt_bringup", "pt_composed"), *ros], "all")}
+            else:
+                nodes = {"controller": w.start([exe("pt_controller", "controller_node"), *ros],
+                                               "c")}
+                if observer:
+                    nodes["observer"] = w.start([exe("pt_observer", "observer_node"), *ros], "o")
+                nodes["plant"] = w.start([exe("pt_plant_sim", "plant_node"), *ros], "p")
             diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
             w.spin_for(30.0, cli.service_is_ready)
@@ -214,6 +219,11 @@ def main(argv=None) -> int:
     r = lockstep("example1_ntv.yaml", False, sec, "events", "best_effort")
     r["ratio_to_pingpong_same_qos"] = r["steps_per_s"] / pp_be["round_trips_per_s"]
     out["lockstep_ex1_events_best_effort"] = r
+    # all nodes in one process (pt_composed), against the two-process ping-pong above
+    r = lockstep("example1_ntv.yaml", False, sec, "events", composed=True)
+    r["ratio_to_pingpong_same_executor"] = r["steps_per_s"] / out["pingpong_events"][
+        "round_trips_per_s"]
+    out["lockstep_ex1_events_composed"] = r
     rt_sec = sec if a.quick else max(sec, 30.0)
     for rate in ([1000.0] if a.quick else [500.0, 1000.0]):
         out[f"realtime_{int(rate)}hz"] = realtime(rate, rt_sec)

@@ -53,8 +53,7 @@ def episode(case: str, controller: dict, composed: bool = False, duration: float
             params = _params(base, tmp, controller, duration)
             ros = ["--ros-args", "--params-file", str(params)]
             if composed:
-                w.start([exe("pt_bringup", "pt_composed"),
-                         *(["--observer"] if observer else []), *ros], "composed")
+                w.start([exe("pt_bringup", "pt_composed"), *ros], "composed")
             else:
                 w.start([exe("pt_controller", "controller_node"), *ros], "c")
                 if observer:
@@ -118,19 +117,27 @@ CASES = {
                                  "latency.periods": 1}, False),
     "ex2_none_input": ("ex2", {"latency.compensation": "none", "trigger": "input"}, False),
     "ex2_model_input": ("ex2", {"latency.compensation": "model", "trigger": "input"}, False),
+    "ex1_none_composed": ("ex1", {"latency.compensation": "none", "trigger": "input"}, True),
+    "ex1_model_composed": ("ex1", {"latency.compensation": "model", "trigger": "input"}, True),
+    "ex2_none_composed": ("ex2", {"latency.compensation": "none", "trigger": "input"}, True),
+    "ex2_model_composed": ("ex2", {"latency.compensation": "model", "trigger": "input"}, True),
 }
+
+
+#: The cases of ``--quick`` (and of run.py's summary rows): both examples, both compensations.
+QUICK = ("ex1_none_input", "ex1_model_input", "ex2_none_input", "ex2_model_input")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", action="store_true")
-    ap.add_argument("--quick", action="store_true", help="the same cases (each is one episode)")
+    ap.add_argument("--quick", action="store_true", help="only the cases of QUICK")
     ap.add_argument("--case", action="append", help="only these cases")
     ap.add_argument("--repeat", type=int, default=1, help="episodes per case (name_2, ...)")
     a = ap.parse_args(argv)
     out: dict = {"date": time.strftime("%Y-%m-%d %H:%M"), "load_avg": os.getloadavg()[0]}
     for name, (case, ctl, composed) in CASES.items():
-        if a.case and name not in a.case:
+        if (a.case and name not in a.case) or (a.quick and not a.case and name not in QUICK):
             continue
         for i in range(a.repeat):
             out[name + (f"_{i + 1}" if i else "")] = episode(case, ctl, composed)

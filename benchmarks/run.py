@@ -7,8 +7,9 @@ Benchmarks are not tests: they measure on a shared, noisy machine and report
 ratios measured in the same run (see docs/BENCHMARKS.md, which also says how
 long each command takes).  The table has one row per headline figure: its
 value, the reference measured in the same run, their ratio, and the target of
-issue 6 where there is one.  The JSON object holds every figure of both
-scripts (``laws``, ``loop``) and the same rows (``summary``).
+issue 6 where there is one.  The JSON object holds every figure of the three
+scripts (``laws``, ``loop``, ``realtime``: bench_realtime.py, issue 12) and the same rows
+(``summary``).
 """
 
 from __future__ import annotations
@@ -116,6 +117,7 @@ def summary_rows(result: dict) -> list[dict]:
         rec = loop[key]
         rows.append(_row(f"{key} lost", rec["lost"], "messages", target="0",
                          met=rec["lost"] == 0))
+    rows += realtime_rows(result)
     bare = loop["bare_rclpy_node_rss_mb"]
     for node in ("plant", "controller", "observer"):
         rss = loop["lockstep_ex2_events"][f"rss_mb_{node}"]
@@ -131,6 +133,51 @@ def summary_rows(result: dict) -> list[dict]:
         rows.append(_row("soak 120 s: state samples lost by the recorder",
                          soak["state_samples_lost"], "samples", target="0",
                          met=soak["state_samples_lost"] == 0))
+    return rows
+
+
+def realtime_rows(result: dict) -> list[dict]:
+    """Issue 12's rows: real-time accuracy with and without latency compensation, the
+    plant's timer against the bare timer, the loop latency against one period, the
+    one-process lockstep loop against the two-process ping-pong (only with a
+    ``bench_realtime.py`` run in ``result``).
+    """
+    rt, loop = result.get("realtime"), result["loop"]
+    if not rt:
+        return []
+    rows = []
+    for case, what, bound in (("ex1", "Example 1", 1e-8), ("ex2", "Example 2", 1e-4)):
+        on, off = rt.get(f"{case}_model_input"), rt.get(f"{case}_none_input")
+        if not on or "norm_x_at_tp" not in on:
+            continue
+        ref = off.get("norm_x_at_tp") if off else None
+        v = on["norm_x_at_tp"]
+        rows.append(_row(f"realtime {what} norm_x_at_tp", v, "", "latency.compensation: none",
+                         ref, f"<= {bound:g}", v <= bound))
+        rows.append(_row(f"realtime {what} matched samples", on["matched"], "samples",
+                         "without compensation", off["matched"] if off else None))
+        rows.append(_row(f"realtime {what} samples published", on["samples"], "samples",
+                         "without compensation", off["samples"] if off else None))
+    r, bare = loop.get("realtime_1000hz", {}), loop.get("bare_timer_1000hz", {})
+    if "jitter_p99_ms" in r and bare.get("jitter_p99_ms"):
+        ratio = r["jitter_p99_ms"] / bare["jitter_p99_ms"]
+        rows.append(_row("realtime_1000hz jitter p99 / bare timer", ratio, "x",
+                         target="ratio <= 1.2", met=ratio <= 1.2))
+    if "missed_fraction" in r and "missed_fraction" in bare:
+        ours, theirs = r["missed_fraction"], bare["missed_fraction"]
+        ratio = ours / theirs if theirs else (1.0 if ours == 0 else float("inf"))
+        rows.append(_row("realtime_1000hz missed periods / bare timer", ratio, "x",
+                         target="ratio <= 1.2", met=ratio <= 1.2))
+    if "latency.p99_ms" in r:
+        lat = r["latency.p99_ms"]
+        rows.append(_row("realtime_1000hz latency p99 vs one period", lat, "ms",
+                         target="< 1 ms", met=lat < 1.0))
+    comp = loop.get("lockstep_ex1_events_composed")
+    if comp:
+        pp = loop["pingpong_events"]["round_trips_per_s"]
+        v = comp["steps_per_s"]
+        rows.append(_row("composed lockstep Example 1", v, "steps/s", "ping-pong, events", pp,
+                         ">= 1.5", v / pp >= 1.5))
     return rows
 
 
@@ -159,7 +206,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    result = {"laws": _run("bench_laws.py", a.quick), "loop": _run("bench_loop.py", a.quick)}
+    result = {"laws": _run("bench_laws.py", a.quick), "loop": _run("bench_loop.py", a.quick),
+              "realtime": _run("bench_realtime.py", a.quick)}
     result["summary"] = summary_rows(result)
     if a.json:
         print(json.dumps(result, indent=2))

@@ -154,3 +154,54 @@ def test_a_failing_benchmark_stops_run_with_its_status(tmp_path, run):
     ok = tmp_path / "bench_ok.py"
     ok.write_text("print('progress line')\nprint('{\"figure\": 1.5}')\n")
     assert run._run(str(ok), quick=True) == {"figure": 1.5}
+
+
+def _episode(norm: float, matched: int) -> dict:
+    return {"norm_x_at_tp": norm, "matched": matched, "samples": 6501}
+
+
+#: MET with issue 12's figures (bench_realtime.py, the composed loop), every target met.
+MET12 = copy.deepcopy(MET)
+MET12["realtime"] = {"ex1_model_input": _episode(1e-8, 6400),
+                     "ex1_none_input": _episode(1e-6, 6300),
+                     "ex2_model_input": _episode(1e-4, 6200),
+                     "ex2_none_input": _episode(1e-2, 6100)}
+MET12["loop"]["realtime_1000hz"] = _realtime(0.24, 0.0048) | {"latency.p99_ms": 0.99}
+MET12["loop"]["bare_timer_1000hz"] = _realtime(0.2, 0.004)
+MET12["loop"]["lockstep_ex1_events_composed"] = {"steps_per_s": 6000.0}
+
+
+def test_realtime_rows_of_issue12(run):
+    rows = _rows(run, MET12)
+    new = {f: r for f, r in rows.items() if f not in _rows(run, MET)}
+    assert {f for f, r in new.items() if r["target"]} == {
+        "realtime Example 1 norm_x_at_tp", "realtime Example 2 norm_x_at_tp",
+        "realtime_1000hz jitter p99 / bare timer", "realtime_1000hz missed periods / bare timer",
+        "realtime_1000hz latency p99 vs one period", "composed lockstep Example 1"}
+    assert all(r["met"] is True for r in new.values() if r["target"]), new
+    ex1 = rows["realtime Example 1 norm_x_at_tp"]
+    assert (ex1["value"], ex1["reference_value"]) == (1e-8, 1e-6)
+    assert rows["realtime Example 2 matched samples"]["value"] == 6200
+    assert rows["realtime Example 2 matched samples"]["reference_value"] == 6100
+    assert rows["realtime_1000hz jitter p99 / bare timer"]["value"] == pytest.approx(1.2)
+    assert rows["composed lockstep Example 1"]["ratio"] == pytest.approx(1.5)
+
+
+@pytest.mark.parametrize("path, value, figure", [
+    ("realtime/ex1_model_input/norm_x_at_tp", 1.01e-8, "realtime Example 1 norm_x_at_tp"),
+    ("realtime/ex2_model_input/norm_x_at_tp", 1.01e-4, "realtime Example 2 norm_x_at_tp"),
+    ("loop/realtime_1000hz/jitter_p99_ms", 0.2401, "realtime_1000hz jitter p99 / bare timer"),
+    ("loop/realtime_1000hz/missed_fraction", 0.00481,
+     "realtime_1000hz missed periods / bare timer"),
+    ("loop/realtime_1000hz/latency.p99_ms", 1.0, "realtime_1000hz latency p99 vs one period"),
+    ("loop/lockstep_ex1_events_composed/steps_per_s", 5999.0, "composed lockstep Example 1"),
+])
+def test_issue12_figure_across_its_target_is_missed(path, value, figure, run):
+    result = copy.deepcopy(MET12)
+    *keys, last = path.split("/")
+    d = result
+    for k in keys:
+        d = d[k]
+    d[last] = value
+    rows = _rows(run, result)
+    assert [f for f, r in rows.items() if r["met"] is False] == [figure]
