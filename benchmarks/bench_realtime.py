@@ -29,9 +29,9 @@ from _ros_world import CONFIG, ROOT, World, exe, plant_diagnostics, report
 EXAMPLES = {"ex1": ("example1_ntv.yaml", False), "ex2": ("example2_output_feedback.yaml", True)}
 
 
-def _params(base: str, tmp: Path, controller: dict, duration: float) -> Path:
+def _params(base: str, tmp: Path, controller: dict, duration: float, common: dict) -> Path:
     doc = yaml.safe_load((CONFIG / base).read_text())
-    doc["/**"]["ros__parameters"].update({"lockstep": False})
+    doc["/**"]["ros__parameters"].update({"lockstep": False, **common})
     doc["/**/plant"]["ros__parameters"].update({"duration": duration, "autostart": False})
     doc["/**/controller"]["ros__parameters"].update(controller)
     out = tmp / "p.yaml"
@@ -40,7 +40,7 @@ def _params(base: str, tmp: Path, controller: dict, duration: float) -> Path:
 
 
 def episode(case: str, controller: dict, composed: bool = False, duration: float = 6.5,
-            timeout: float = 120.0) -> dict:
+            timeout: float = 120.0, common: dict | None = None) -> dict:
     """One real-time episode of ``case`` (``ex1`` | ``ex2``); see the module."""
     from std_msgs.msg import Float64MultiArray
     from std_srvs.srv import Trigger
@@ -50,7 +50,7 @@ def episode(case: str, controller: dict, composed: bool = False, duration: float
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = _params(base, tmp, controller, duration)
+            params = _params(base, tmp, controller, duration, common or {})
             ros = ["--ros-args", "--params-file", str(params)]
             if composed:
                 w.start([exe("pt_bringup", "pt_composed"), *ros], "composed")

@@ -186,8 +186,8 @@ class ControllerNode(ManagedNode):
             self.health.event("saturated", f"|u_raw| = {abs(out.u_raw):.6g} > u_max")
         self.last_t = t
         self.last_out = out
-        if self._sent is not None:
-            self._sent.append((t, u))
+        if self._sent is not None:   # the time it is expected to act from, and u
+            self._sent.append((t_law if t_law != t else t + self.predictor.dt, u))
         self.pub.publish(t, [u])
         self.status_pub.publish(
             t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0])
@@ -238,7 +238,7 @@ class ControllerNode(ManagedNode):
             m, cause = self.delay.periods(t, time.monotonic())
         if cause is None:
             dt = self.predictor.dt
-            controls = [self._sent_for(t - (m - i) * dt) for i in range(m)]
+            controls = [self._sent_for(t + i * dt) for i in range(m)]
             xp = self.predictor.predict(x, controls)
             if all(map(math.isfinite, xp)):
                 self.predicted += 1
@@ -249,14 +249,17 @@ class ControllerNode(ManagedNode):
         return t, x
 
     def _sent_for(self, t: float) -> float:
-        """The control last sent for a sample at or before ``t`` (what the plant holds in the
-        period it acts; 0 before the first, as the plant starts with u = 0).
+        """The control the plant holds in the period from ``t``: of the controls sent, the
+        one expected to act latest at or before ``t`` (each is stored with the time it was
+        predicted to act from: its input's time plus its m periods, or one period without
+        prediction); 0 before the first, as the plant starts with u = 0.
         """
         eps = 1e-9 * self.predictor.dt
-        for ts, u in reversed(self._sent):
-            if ts <= t + eps:
-                return u
-        return 0.0
+        best, held = -math.inf, 0.0
+        for ts, u in self._sent:
+            if best <= ts <= t + eps:   # equal times: the later sent wins, as at the plant
+                best, held = ts, u
+        return held
 
     def _prediction_values(self):
         if self.lockstep:

@@ -11,7 +11,9 @@ Each new output y_k makes the observer integrate its model over
 output between y_{k-1} and y_k (:meth:`PrescribedTimeObserver.step`, the
 call of pt_core's sampled-data simulation).  Lockstep: it waits until the
 control stamped t_{k-1} has arrived, so every run is identical.  Real time:
-a ``rate_hz`` timer integrates with the latest control received.
+each output is integrated to on its arrival with the latest control received
+(the subscription keeps only the newest output, so a late observer answers the
+present, not a backlog); a ``rate_hz`` timer reports a stale control.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from pt_core.config import build_observer  # noqa: E402
 from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
-from pt_ros_common.qos import STATUS_QOS, data_qos  # noqa: E402
+from pt_ros_common.qos import STATUS_QOS, data_qos, input_qos  # noqa: E402
 
 STATUS_LABELS = ["t", "phase", "g1"]
 MAX_BUFFERED_CONTROLS = 1000
@@ -53,8 +55,9 @@ class ObserverNode(ManagedNode):
         self.pub = self.managed_publisher("state_estimate", self.labels, qos)
         self.status_pub = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
-        self.managed_input("output", self._on_output, qos)
-        self.managed_input("control", self._on_control, qos)
+        rt_qos = input_qos(self.params.deployment["qos.reliability"], self.lockstep)
+        self.managed_input("output", self._on_output, rt_qos)
+        self.managed_input("control", self._on_control, rt_qos)
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
         self._new_episode()
         self.get_logger().info(f"n={v['order']} T={v['T']} m0={v['m0']} r={v['r']} "
@@ -125,6 +128,8 @@ class ObserverNode(ManagedNode):
         self.pending = (t, y)
         if self.lockstep:
             self._process()
+        else:
+            self._tick()   # real time: on arrival, not a period later
 
     def _on_control(self, msg: Float64MultiArray) -> None:
         res = self.health.accept(msg, ["t", "u"], "control")
