@@ -117,6 +117,11 @@ CASES = {
                                  "latency.periods": 1}, False),
     "ex2_none_input": ("ex2", {"latency.compensation": "none", "trigger": "input"}, False),
     "ex2_model_input": ("ex2", {"latency.compensation": "model", "trigger": "input"}, False),
+    # as on a robot: every node SCHED_FIFO 50 (README, "Real time")
+    "ex1_none_fifo50": ("ex1", {"latency.compensation": "none", "sched_priority": 50}, False),
+    "ex1_model_fifo50": ("ex1", {"latency.compensation": "model", "sched_priority": 50}, False),
+    "ex2_none_fifo50": ("ex2", {"latency.compensation": "none", "sched_priority": 50}, False),
+    "ex2_model_fifo50": ("ex2", {"latency.compensation": "model", "sched_priority": 50}, False),
     "ex1_none_composed": ("ex1", {"latency.compensation": "none", "trigger": "input"}, True),
     "ex1_model_composed": ("ex1", {"latency.compensation": "model", "trigger": "input"}, True),
     "ex2_none_composed": ("ex2", {"latency.compensation": "none", "trigger": "input"}, True),
@@ -125,7 +130,8 @@ CASES = {
 
 
 #: The cases of ``--quick`` (and of run.py's summary rows): both examples, both compensations.
-QUICK = ("ex1_none_input", "ex1_model_input", "ex2_none_input", "ex2_model_input")
+QUICK = ("ex1_none_input", "ex1_model_input", "ex2_none_input", "ex2_model_input",
+         "ex1_none_fifo50", "ex1_model_fifo50", "ex2_none_fifo50", "ex2_model_fifo50")
 
 
 def main(argv=None) -> int:
@@ -139,8 +145,10 @@ def main(argv=None) -> int:
     for name, (case, ctl, composed) in CASES.items():
         if (a.case and name not in a.case) or (a.quick and not a.case and name not in QUICK):
             continue
+        ctl = dict(ctl)
+        common = {"sched_priority": ctl.pop("sched_priority")} if "sched_priority" in ctl else {}
         for i in range(a.repeat):
-            out[name + (f"_{i + 1}" if i else "")] = episode(case, ctl, composed)
+            out[name + (f"_{i + 1}" if i else "")] = episode(case, ctl, composed, common=common)
     report(out, a.json)
     return 0
 

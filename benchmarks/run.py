@@ -158,6 +158,15 @@ def realtime_rows(result: dict) -> list[dict]:
                          "without compensation", off["matched"] if off else None))
         rows.append(_row(f"realtime {what} samples published", on["samples"], "samples",
                          "without compensation", off["samples"] if off else None))
+    for case, what in (("ex1", "Example 1"), ("ex2", "Example 2")):
+        on, off = rt.get(f"{case}_model_fifo50"), rt.get(f"{case}_none_fifo50")
+        if on and "norm_x_at_tp" in on:
+            rows.append(_row(f"realtime {what} norm_x_at_tp, sched_priority 50",
+                             on["norm_x_at_tp"], "", "latency.compensation: none",
+                             off.get("norm_x_at_tp") if off else None))
+            rows.append(_row(f"realtime {what} matched samples, sched_priority 50",
+                             on["matched"], "samples", "without compensation",
+                             off["matched"] if off else None))
     r, bare = loop.get("realtime_1000hz", {}), loop.get("bare_timer_1000hz", {})
     if "jitter_p99_ms" in r and bare.get("jitter_p99_ms"):
         ratio = r["jitter_p99_ms"] / bare["jitter_p99_ms"]

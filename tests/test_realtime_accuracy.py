@@ -2,9 +2,12 @@
 
 No timing is asserted: the assertion is on ||x|| at the last sample before tp, with a bound
 that a loaded machine still meets (the measured values are written beside each bound; the
-sharp 1 kHz figures are in benchmarks/bench_realtime.py and docs/BENCHMARKS.md).  Each run
-uses the shipped defaults of real time (``trigger: input``, ``latency.compensation:
-model``) at 250 Hz, where a loaded 2-core machine still serves the plant's timer.
+1 kHz figures under the default scheduling are in benchmarks/bench_realtime.py and
+docs/BENCHMARKS.md).  Each run uses the defaults of real time (``trigger: input``,
+``latency.compensation: model``) at 250 Hz with ``sched_priority: 50``, as on a robot
+(README, "Real time"): under the default scheduling, with other suites running (load 7 on
+2 cores), the plant missed up to a third of its periods and ||x|| at tp ranged from 2e-12 to
+divergence (74), so no bound would hold.  A machine that refuses SCHED_FIFO skips.
 """
 
 from __future__ import annotations
@@ -20,20 +23,24 @@ RATE_HZ = 250.0
 
 def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     params = derived_params(CONFIG / f"{example}.yaml", ros.tmp / "rt.yaml",
-                            **{"/**": {"lockstep": False, "rate_hz": RATE_HZ}},
+                            **{"/**": {"lockstep": False, "rate_hz": RATE_HZ,
+                                       "sched_priority": 50}},
                             plant={"duration": 6.5, "autostart": False})
     state = ros.collect("state")
     control = ros.collect("control")
     status = ros.collect("/plant/status")
     diag = ros.collect("/diagnostics", DiagnosticArray)
     if composed:
-        ros.start("pt_bringup", "pt_composed", params)
+        procs = [ros.start("pt_bringup", "pt_composed", params)]
     else:
-        ros.start("pt_controller", "controller_node", params)
+        procs = [ros.start("pt_controller", "controller_node", params)]
         if observer:
-            ros.start("pt_observer", "observer_node", params)
-        ros.start("pt_plant_sim", "plant_node", params)
+            procs.append(ros.start("pt_observer", "observer_node", params))
+        procs.append(ros.start("pt_plant_sim", "plant_node", params))
     ros.wait_matched([state.sub, control.sub, status.sub, diag.sub])
+    refused = [ros.log(p) for p in procs if "SCHED_FIFO 50 refused" in ros.log(p)]
+    if refused:
+        pytest.skip("SCHED_FIFO refused (no CAP_SYS_NICE): the bounds hold with it only")
     ros.call_trigger("/plant/reset")
     ros.spin_until(lambda: bool(status) and status[-1].data[2] == 1.0, 90.0,
                    f"the real-time episode of {example} to finish")
@@ -51,6 +58,8 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     k_end = int(plant["k"])
     assert k_end == round(6.5 * RATE_HZ)
     assert t.size + int(plant["timer.caught_up_periods"]) >= k_end + 1 - 5  # probe may miss a few
+    print(f"{example} composed={composed}: ||x(t < tp)|| = {np.linalg.norm(x[i]):.3g}, "
+          f"caught up {plant['timer.caught_up_periods']}, samples {t.size}")
     return float(np.linalg.norm(x[i])), float(np.linalg.norm(x[0])), ctl
 
 
@@ -59,11 +68,14 @@ def test_example1_realtime_reaches_the_origin_by_tp(ros, composed):
     at_tp, at_0, ctl = _realtime_run(ros, "example1_ntv", False, composed)
     assert at_0 > 1.0
     assert int(ctl["prediction.samples"]) > 0
-    assert at_tp < 1e-3   # measured: see the module's table
+    # measured 2.05e-12 in 4 runs (2 composed), load 7: lockstep at 250 Hz gives 2.047e-12
+    assert at_tp < 2e-11
 
 
 def test_example2_realtime_output_feedback_reaches_the_origin_by_tp(ros):
     at_tp, at_0, ctl = _realtime_run(ros, "example2_output_feedback", True)
     assert at_0 > 4.0
     assert int(ctl["prediction.samples"]) > 0
-    assert at_tp < 1e-1   # measured: see the module's table
+    # measured 9.62e-3 in 2 runs, load 7 (lockstep at 250 Hz: 5.6e-6; the observer integrates
+    # with the latest control, one period ahead of the one the plant held: docs/BENCHMARKS.md)
+    assert at_tp < 5e-2
