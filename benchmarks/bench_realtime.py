@@ -60,7 +60,11 @@ def episode(case: str, controller: dict, composed: bool = False, duration: float
                     w.start([exe("pt_observer", "observer_node"), *ros], "o")
                 w.start([exe("pt_plant_sim", "plant_node"), *ros], "p")
             bag = tmp / "bag"
-            rec = w.start([exe("pt_bag", "record_node"), "--out", str(bag),
+            # with SCHED_FIFO nodes the recorder gets it too (chrt), or it starves and loses
+            # the episode's end: a measurement artefact, not the loop's
+            prio = int((common or {}).get("sched_priority", 0))
+            rt_prefix = ["chrt", "-f", str(max(prio - 1, 1))] if prio else []
+            rec = w.start([*rt_prefix, exe("pt_bag", "record_node"), "--out", str(bag),
                            "--topics", "state", "control"], "rec")
             status: list = []
             w.node.create_subscription(Float64MultiArray, "/plant/status",

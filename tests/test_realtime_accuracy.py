@@ -68,7 +68,8 @@ def test_example1_realtime_reaches_the_origin_by_tp(ros, composed):
     at_tp, at_0, ctl = _realtime_run(ros, "example1_ntv", False, composed)
     assert at_0 > 1.0
     assert int(ctl["prediction.samples"]) > 0
-    # measured 2.05e-12 in 4 runs (2 composed), load 7: lockstep at 250 Hz gives 2.047e-12
+    # measured 2.05e-12 to 2.17e-12 in 8 runs (4 composed), load 5-7; lockstep at 250 Hz:
+    # 2.047e-12
     assert at_tp < 2e-11
 
 
@@ -76,6 +77,6 @@ def test_example2_realtime_output_feedback_reaches_the_origin_by_tp(ros):
     at_tp, at_0, ctl = _realtime_run(ros, "example2_output_feedback", True)
     assert at_0 > 4.0
     assert int(ctl["prediction.samples"]) > 0
-    # measured 9.62e-3 in 2 runs, load 7 (lockstep at 250 Hz: 5.6e-6; the observer integrates
-    # with the latest control, one period ahead of the one the plant held: docs/BENCHMARKS.md)
-    assert at_tp < 5e-2
+    # measured 2.2e-6, 5.7e-6, 2.3e-4 in 3 runs, load 5-7 (lockstep at 250 Hz: 5.6e-6; before
+    # the observer took the control the plant held, not the latest: 9.6e-3)
+    assert at_tp < 2e-3

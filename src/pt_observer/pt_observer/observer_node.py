@@ -13,7 +13,9 @@ call of pt_core's sampled-data simulation).  Lockstep: it waits until the
 control stamped t_{k-1} has arrived, so every run is identical.  Real time:
 each output is integrated to on its arrival with the latest control received
 (the subscription keeps only the newest output, so a late observer answers the
-present, not a backlog); a ``rate_hz`` timer reports a stale control.
+present, not a backlog) and the control the plant held over that interval (the
+newest stamped a period before it: a control acts from the tick after its
+sample); a ``rate_hz`` timer reports a stale control.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing i
 
 import math  # noqa: E402
 import time  # noqa: E402
+from collections import deque  # noqa: E402
 from typing import Optional  # noqa: E402
 
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
@@ -85,6 +88,7 @@ class ObserverNode(ManagedNode):
         self.pending: Optional[tuple[float, float]] = None   # newest output not yet used
         self.controls: dict[float, float] = {}               # lockstep: u by sample time
         self.u_latest: Optional[float] = None                 # real time
+        self.recent: deque = deque(maxlen=16)                 # real time: (stamp, u) received
         self.u_rx = time.monotonic()
         self.stale = False
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
@@ -143,6 +147,7 @@ class ObserverNode(ManagedNode):
             self._process()
         else:
             self.u_latest = u
+            self.recent.append((t, u))
             self.u_rx = time.monotonic()
 
     def _process(self) -> None:
@@ -168,7 +173,22 @@ class ObserverNode(ManagedNode):
                 if stale else "running")
         if stale:
             self.health.event("stale_control", f"no control for > {timeout} s")
-        self._step(self.u_latest)
+        self._step(self._held_by_plant())
+
+    def _held_by_plant(self) -> float:
+        """Real time: the control the plant held over [t_prev, t].
+
+        A control stamped t_j reaches the plant after its tick for t_j and acts from the next
+        tick: over [t_prev, t] the plant held the newest control stamped at least one period
+        before t_prev (the latest received, when none is known yet).
+        """
+        dt = 1.0 / self.params.values["rate_hz"]
+        limit = self.t_prev - dt * (1.0 - 1e-6)
+        best, held = -math.inf, self.u_latest
+        for ts, u in self.recent:
+            if best <= ts <= limit:
+                best, held = ts, u
+        return held
 
     def _step(self, u: float) -> None:
         t, y = self.pending
