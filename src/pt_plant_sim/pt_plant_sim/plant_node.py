@@ -297,7 +297,9 @@ class PlantNode(ManagedNode):
                                             f"{self.t}: wall clock re-phased, not integrated")
             self.wall0 = now - self.k * self.dt
             return True
-        u = self._held_control()
+        # the control the plant held meanwhile, without counting these periods as samples
+        # (events.stale_control counts published samples)
+        u = self.u if self.stale else self.u_received
         self.catch_ups += 1
         for _ in range(behind):
             self._advance(u)
