@@ -75,6 +75,16 @@ def test_launch_records_every_sample_and_equals_pt_core(cli, example):
     _matches_pt_core(bag, CONFIG / f"{EXAMPLES[example]}.yaml")
 
 
+def test_launch_composed_runs_the_loop_in_one_process_and_equals_pt_core(cli):
+    """``composed:=true``: plant, observer and controller in one pt_composed process, brought
+    up by the lifecycle manager like separate nodes; the recorded bag equals pt_core.
+    """
+    bag = cli.ros.tmp / "bag"
+    out, _ = _run_to_end(cli, ["example:=2", "composed:=true", "record:=true", f"bag:={bag}"])
+    assert "pt_composed" in out and "plant_node" not in out, out[-3000:]
+    _matches_pt_core(bag, CONFIG / f"{EXAMPLES['2']}.yaml")
+
+
 def test_launch_under_a_namespace_applies_the_parameter_file(cli):
     bag = cli.ros.tmp / "bag"
     _run_to_end(cli, ["example:=3", "namespace:=sim", "record:=true", f"bag:={bag}"], ns="/sim")
