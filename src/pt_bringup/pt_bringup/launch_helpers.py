@@ -13,7 +13,8 @@ Launch arguments: ``example`` (``1``, ``1-guas``, ``1-song``, ``2``, ``2-noise``
 timer), ``robot`` (the ros2_control loop: the plant's joint mode, a simulated robot,
 <-> ``ros2_control_bridge`` <-> controller, in real time; parameters from ``config``,
 default :data:`ROBOT_CONFIG`, checked by :func:`pt_core.joint.check_robot_loop`;
-``example`` is not used).
+``example`` is not used), ``composed`` (plant, observer and controller in one process,
+:mod:`pt_bringup.composed`; the lifecycle manager brings them up the same way).
 
 The parameter file is checked with pt_core before any node starts: a missing file, an
 unknown example or a value that breaks a rule ends the launch at once with exit code 1,
@@ -46,6 +47,8 @@ ARGUMENTS = {
     "robot": ("false", "true: plant in joint mode (a simulated ros2_control robot) + "
                        "ros2_control_bridge + controller, real time; parameters from config:= "
                        "(default robot_joint_effort), not example:="),
+    "composed": ("false", "true: plant, observer and controller as nodes of one process "
+                          "(pt_composed), same names, topics and parameters"),
 }
 #: The parameter file of ``robot:=true`` without ``config:=``.
 ROBOT_CONFIG = "robot_joint_effort"
@@ -103,22 +106,31 @@ def _nodes(context):
         bag = arg("bag") or _dt.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
         node("pt_bag", "record_node", "record_node", arguments=["--out", bag],
              parameters=[{k: v for k, v in overrides.items() if k != "lockstep"}])
-    node("pt_controller", "controller_node", "controller", parameters=[str(params), overrides])
-    if cfg.uses_observer:
-        node("pt_observer", "observer_node", "observer", parameters=[str(params), overrides])
+    loop = ["controller"] + (["observer"] if cfg.uses_observer else []) + ["plant"]
+    plant_file = []
+    if record:   # the episode starts once the recorder is matched: the bag holds t = 0 on
+        plant_file = [_plant_waits_for(namespace, "record_node")]
+    if _flag(context, "composed"):   # no name=: it would rename every node of the process
+        nodes["pt_composed"] = Node(package="pt_bringup", executable="pt_composed",
+                                    exec_name="pt_composed", **common,
+                                    parameters=[str(params), overrides] + plant_file)
+    else:
+        node("pt_controller", "controller_node", "controller",
+             parameters=[str(params), overrides])
+        if cfg.uses_observer:
+            node("pt_observer", "observer_node", "observer", parameters=[str(params), overrides])
+        node("pt_plant_sim", "plant_node", "plant",
+             parameters=[str(params), overrides] + plant_file)
     if robot:
         node("pt_ros2_control_bridge", "bridge_node", "ros2_control_bridge",
              parameters=[str(params), overrides])
-    plant = dict(overrides)
-    if record:   # the episode starts once the recorder is matched: the bag holds t = 0 on
-        ns = namespace.strip("/")
-        plant["wait_for_node"] = f"/{ns}/record_node" if ns else "/record_node"
-    node("pt_plant_sim", "plant_node", "plant", parameters=[str(params), plant])
+    managed = [n for n in nodes if n != "pt_composed"] + \
+        (loop if "pt_composed" in nodes else [])
     order = [n for n in ("record_node", "observer", "controller", "ros2_control_bridge",
-                         "plant") if n in nodes]
+                         "plant") if n in managed]
     manager = Node(package="pt_bringup", executable="lifecycle_manager",
                    name="lifecycle_manager", exec_name="lifecycle_manager", **common,
-                   parameters=[{"configure": list(nodes), "activate": order, "linger": True}])
+                   parameters=[{"configure": managed, "activate": order, "linger": True}])
     actions: list = list(nodes.values()) + [manager]
     for name, action in [*nodes.items(), ("lifecycle_manager", manager)]:
         actions.append(RegisterEventHandler(OnProcessExit(
@@ -206,6 +218,25 @@ def _signal_stragglers(event, context) -> None:
     timer = threading.Timer(STRAGGLER_DELAY_S, later)
     timer.daemon = True   # the launch does not wait for it once every process has ended
     timer.start()
+
+
+def _plant_waits_for(namespace: str, node: str) -> str:
+    """A parameter file (written now, removed at exit) that makes the plant named ``plant``
+    wait for ``node`` (``wait_for_node``) in ``namespace``; a file, so that it reaches the
+    plant also inside ``pt_composed`` and no other node.
+    """
+    import atexit
+    import json
+    import os
+    import tempfile
+    ns = namespace.strip("/")
+    wanted = f"/{ns}/{node}" if ns else f"/{node}"
+    fd, path = tempfile.mkstemp(prefix="pt_control_plant_", suffix=".yaml")
+    with os.fdopen(fd, "w") as fh:
+        # a JSON string is a YAML scalar
+        fh.write(f"/**/plant:\n  ros__parameters:\n    wait_for_node: {json.dumps(wanted)}\n")
+    atexit.register(lambda: os.path.exists(path) and os.remove(path))
+    return path
 
 
 def _exited(name: str, event, context) -> None:

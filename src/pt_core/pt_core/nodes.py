@@ -17,6 +17,7 @@ from . import joint as _joint
 from . import observer as _observer
 from . import plant as _plant
 from . import reference as _reference
+from . import predict as _predict
 from .control import U_MAX
 from .params import COMMON, ORDER, ParamSpec
 from .registry import LAWS, law
@@ -81,7 +82,7 @@ _OWN: dict[str, tuple[ParamSpec, ...]] = {
               + _joint.PLANT_PARAMS,
     "observer": _observer.PARAMS + (OBSERVER_INPUT_TIMEOUT,),
     "controller": (LAW, FEEDBACK, TP, U_MAX, CONTROLLER_INPUT_TIMEOUT, STALE_ACTION,
-                   GUARD_SWITCH, GUARD_FREEZE) + _reference.PARAMS,
+                   GUARD_SWITCH, GUARD_FREEZE) + _reference.PARAMS + _predict.PARAMS,
     # the ros2_control bridge (pt_ros2_control_bridge): not a node of pt-sim's loop
     _joint.BRIDGE: _joint.BRIDGE_PARAMS,
 }

@@ -1,0 +1,82 @@
+"""Real-time runs of the paper's examples reach the origin by tp (issue 12).
+
+No timing is asserted: the assertion is on ||x|| at the last sample before tp, with a bound
+that a loaded machine still meets (the measured values are written beside each bound; the
+1 kHz figures under the default scheduling are in benchmarks/bench_realtime.py and
+docs/BENCHMARKS.md).  Each run uses the defaults of real time (``trigger: input``,
+``latency.compensation: model``) at 250 Hz with ``sched_priority: 50``, as on a robot
+(README, "Real time"): under the default scheduling, with other suites running (load 7 on
+2 cores), the plant missed up to a third of its periods and ||x|| at tp ranged from 2e-12 to
+divergence (74), so no bound would hold.  A machine that refuses SCHED_FIFO skips.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+
+from ros_harness import CONFIG, derived_params, samples_by_time, wait_diagnostics
+
+RATE_HZ = 250.0
+
+
+def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
+    params = derived_params(CONFIG / f"{example}.yaml", ros.tmp / "rt.yaml",
+                            **{"/**": {"lockstep": False, "rate_hz": RATE_HZ,
+                                       "sched_priority": 50}},
+                            plant={"duration": 6.5, "autostart": False})
+    state = ros.collect("state")
+    control = ros.collect("control")
+    status = ros.collect("/plant/status")
+    diag = ros.collect("/diagnostics", DiagnosticArray)
+    if composed:
+        procs = [ros.start("pt_bringup", "pt_composed", params)]
+    else:
+        procs = [ros.start("pt_controller", "controller_node", params)]
+        if observer:
+            procs.append(ros.start("pt_observer", "observer_node", params))
+        procs.append(ros.start("pt_plant_sim", "plant_node", params))
+    ros.wait_matched([state.sub, control.sub, status.sub, diag.sub])
+    refused = [ros.log(p) for p in procs if "SCHED_FIFO 50 refused" in ros.log(p)]
+    if refused:
+        pytest.skip("SCHED_FIFO refused (no CAP_SYS_NICE): the bounds hold with it only")
+    ros.call_trigger("/plant/reset")
+    ros.spin_until(lambda: bool(status) and status[-1].data[2] == 1.0, 90.0,
+                   f"the real-time episode of {example} to finish")
+    _, _, ctl = wait_diagnostics(ros, diag, "/controller",
+                                 lambda lvl, msg, v: int(v.get("prediction.samples", 0)) > 0,
+                                 10.0, "the controller's prediction count")
+    _, _, plant = wait_diagnostics(ros, diag, "/plant",
+                                   lambda lvl, msg, v: v.get("done") == "True",
+                                   10.0, "the plant's diagnostics after the episode")
+    t, x = samples_by_time(state)
+    _, u = samples_by_time(control)
+    assert np.all(np.isfinite(x)) and np.all(np.isfinite(u))
+    i = np.nonzero(t < 6.0)[0][-1]
+    # simulated time kept wall time: every period was published or counted as caught up
+    k_end = int(plant["k"])
+    assert k_end == round(6.5 * RATE_HZ)
+    assert t.size + int(plant["timer.caught_up_periods"]) >= k_end + 1 - 5  # probe may miss a few
+    print(f"{example} composed={composed}: ||x(t < tp)|| = {np.linalg.norm(x[i]):.3g}, "
+          f"caught up {plant['timer.caught_up_periods']}, samples {t.size}")
+    return float(np.linalg.norm(x[i])), float(np.linalg.norm(x[0])), ctl
+
+
+@pytest.mark.parametrize("composed", [False, True], ids=["processes", "composed"])
+def test_example1_realtime_reaches_the_origin_by_tp(ros, composed):
+    at_tp, at_0, ctl = _realtime_run(ros, "example1_ntv", False, composed)
+    assert at_0 > 1.0
+    assert int(ctl["prediction.samples"]) > 0
+    # measured 2.05e-12 to 2.17e-12 in 8 runs (4 composed), load 5-7; lockstep at 250 Hz:
+    # 2.047e-12
+    assert at_tp < 2e-11
+
+
+def test_example2_realtime_output_feedback_reaches_the_origin_by_tp(ros):
+    at_tp, at_0, ctl = _realtime_run(ros, "example2_output_feedback", True)
+    assert at_0 > 4.0
+    assert int(ctl["prediction.samples"]) > 0
+    # measured 2.2e-6, 5.7e-6, 2.3e-4 in 3 runs, load 5-7 (lockstep at 250 Hz: 5.6e-6; before
+    # the observer took the control the plant held, not the latest: 9.6e-3)
+    assert at_tp < 2e-3
