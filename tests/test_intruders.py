@@ -33,8 +33,10 @@ def test_a_second_controller_is_an_intruder_the_plant_holds_and_the_run_stays_ex
                          ("-r", "__node:=other_controller", "-p", "ntv.k:=9.0"),
                          name="intruder")
     level, message, values = wait_diagnostics(
-        ros, diag, "/plant", lambda lvl, msg, v: "foreign publisher on /control" in msg, 30.0,
-        "the plant to report the second publisher of control")
+        ros, diag, "/plant",
+        lambda lvl, msg, v: "foreign publisher on /control" in msg and "/other_controller" in msg,
+        30.0, "the plant to report the second publisher of control, by name (under load its "
+        "endpoint can be discovered before its node's name: the report is then completed)")
     assert level == 2 and "/controller" in message and "/other_controller" in message
     assert "gid" in message and _events(values, "foreign_publisher") == 1
     held = status[-1].data[0]
