@@ -178,3 +178,11 @@ def test_dockerfile_installs_dependencies_with_rosdep_and_only_the_missing_keys_
     for key in skipped:
         assert re.search(rf"^{re.escape(pip_names[key])}[=<>]", reqs, re.M), key
         assert pip_names[key] in text.split("rosdep install")[1]
+
+
+def test_make_test_runs_every_package_test_directory():
+    """pytest.ini's testpaths name every package's test/ (a new package is not forgotten)."""
+    ini = (ROOT / "pytest.ini").read_text()
+    paths = set(re.search(r"^testpaths\s*=\s*(.+)$", ini, re.M).group(1).split())
+    for test_dir in sorted((ROOT / "src").glob("*/test")):
+        assert str(test_dir.relative_to(ROOT)) in paths, f"{test_dir} is not in testpaths"
