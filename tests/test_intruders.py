@@ -10,7 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import (CONFIG, derived_params, diagnostics_of, kill_process, samples_by_time,
+from ros_harness import (CONFIG, derived_params, kill_process, samples_by_time,
                          spin_for, wait_diagnostics, wait_final)
 
 
@@ -53,7 +53,10 @@ def test_a_second_controller_is_an_intruder_the_plant_holds_and_the_run_stays_ex
     t, x = samples_by_time(state)
     np.testing.assert_array_equal(t, ref.t)
     np.testing.assert_array_equal(x, ref.x)
-    lvl, msg, v = diagnostics_of(diag, "/plant")[-1]
+    # the episode may end before the next 1 Hz report: wait for the one with the event
+    _, _, v = wait_diagnostics(ros, diag, "/plant",
+                               lambda lvl, msg, v: _events(v, "foreign_publisher_gone") > 0,
+                               10.0, "the report that the intruder has gone")
     assert _events(v, "foreign_publisher_gone") == 1
 
 

@@ -15,12 +15,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 
 from cli_harness import assert_clean, started_pids, wait_status
 from pt_bag.bag_io import read_array
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG, derived_params, start_process
+from ros_harness import CONFIG, derived_params, start_process, wait_diagnostics
 
 EXAMPLES = {"1": "example1_ntv", "2": "example2_output_feedback", "3": "example3_smc_tp2"}
 
@@ -185,11 +186,14 @@ def test_lifecycle_deactivate_holds_the_plant_activate_resumes_reset_restarts(cl
     wait_status(cli.ros, resumed, lambda d: d[0] > t_held + 0.5, 60.0, "the plant to resume")
     restarted = _fresh(cli, "/plant/status")
     t_last = restarted[-1].data[0]
+    diag = cli.ros.collect("/diagnostics", DiagnosticArray)
     res = cli.run("service", "call", "/plant/reset", "std_srvs/srv/Trigger")
     assert "success=True" in res.stdout, res.stdout + res.stderr
-    # time goes backwards only with a new episode
-    cli.ros.spin_until(lambda: any(m.data[0] < t_last for m in restarted), 60.0,
-                       "a new episode")
+    # the plant's own 1 Hz report (a few messages, none lost while the probe waits for the
+    # CLI): the reset counted and the time below where the old episode was
+    wait_diagnostics(cli.ros, diag, "/plant",
+                     lambda lvl, msg, v: int(v.get("events.reset", "0")) >= 1
+                     and float(v["t"]) < t_last, 60.0, "a new episode")
     assert cli.interrupt(p)[0] == 0
     assert_clean(cli.output(p), "ros2 launch")
 
