@@ -38,9 +38,10 @@ def test_bad_inputs_fall_back_without_prediction_and_are_counted(ros):
 
     for k in range(20):                       # on time: predicted
         send(k * 1e-3)
-    send(19e-3)                               # duplicate
-    send(10e-3)                               # out of order: dropped before the law
-    send(0.5)                                 # the sample clock jumps
+    # in real time an input keeps only the newest sample: the bad ones get time to be taken
+    send(19e-3, pause=0.05)                   # duplicate
+    send(10e-3, pause=0.05)                   # out of order: dropped before the law
+    send(0.5, pause=0.05)                     # the sample clock jumps
     send(0.501, pause=0.05)                   # on the new phase
     send(0.502)                               # 50 ms (50 periods) late: no prediction
     send(0.503, x=(1e150, -1e150, 1e150))     # finite but absurd: the law copes or says 0
@@ -48,7 +49,8 @@ def test_bad_inputs_fall_back_without_prediction_and_are_counted(ros):
     ros.spin_until(lambda: len(control) >= n, 20.0, f"{n} controls")
     _, _, v = wait_diagnostics(
         ros, diag, "/controller",
-        lambda lvl, msg, v: int(v.get("events.no_prediction.late", 0)) >= 1, 20.0,
+        lambda lvl, msg, v: int(v.get("events.no_prediction.late", 0)) >= 1
+        and "dropped.state:time_backwards" in v, 20.0,
         "the controller's no-prediction counts")
     assert int(v["events.no_prediction.duplicate"]) == 1
     assert int(v["events.no_prediction.clock_jump"]) == 1
