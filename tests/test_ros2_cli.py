@@ -314,7 +314,7 @@ def test_sigint_at_any_moment_ends_everything_cleanly(cli):
         bag = cli.ros.tmp / f"bag{i}"
         p = cli.launch(f"config:={params}", "record:=true", f"bag:={bag}", name=f"launch{i}")
         cli.ros.spin_until(lambda: "[INFO] [launch]" in cli.output(p), 60.0, "ros2 launch")
-        time.sleep(rng.uniform(0.0, 8.0))
+        time.sleep(rng.uniform(0.0, 6.0))   # the 3 s episode ends after 4-5 s
         rc, seconds = cli.interrupt(p)
         took.append(seconds)
         out = cli.output(p)
