@@ -43,10 +43,13 @@ def test_bad_inputs_fall_back_without_prediction_and_are_counted(ros):
     send(10e-3, pause=0.05)                   # out of order: dropped before the law
     send(0.5, pause=0.05)                     # the sample clock jumps
     send(0.501, pause=0.05)                   # on the new phase
-    send(0.502)                               # 50 ms (50 periods) late: no prediction
+    send(0.502, pause=0.05)                   # 50 ms (50 periods) late: no prediction
     send(0.503, x=(1e150, -1e150, 1e150))     # finite but absurd: the law copes or says 0
-    n = 24
-    ros.spin_until(lambda: len(control) >= n, 20.0, f"{n} controls")
+    # the first 20 may collapse in the newest-only queue under load (a CI run got 23 of 24
+    # controls): wait for the controls of the samples that each had 50 ms to be taken
+    last = {0.5, 0.501, 0.502, 0.503}
+    ros.spin_until(lambda: last <= {m.data[0] for m in control}, 20.0,
+                   f"the controls of the samples t = {sorted(last)}")
     _, _, v = wait_diagnostics(
         ros, diag, "/controller",
         lambda lvl, msg, v: int(v.get("events.no_prediction.late", 0)) >= 1
