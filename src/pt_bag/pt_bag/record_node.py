@@ -163,7 +163,7 @@ class RecordNode(LifecycleNode):
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._discover()
-        self._timer = self.create_timer(self._discovery_period, self._discover)
+        self._timer = self.create_timer(self._discovery_period, self._discover, clock=WALL)
         self._wait_matched()
         self.active = True
         self.active_since = time.monotonic()

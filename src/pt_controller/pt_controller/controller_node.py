@@ -54,7 +54,7 @@ from pt_core.reference import (Reference, Tracking, continue_controller,  # noqa
                                stream_labels)
 from pt_core.predict import MAX_PERIODS, ApplicationDelay, ModelPredictor  # noqa: E402
 from pt_core.schedule import PHASE_NAMES  # noqa: E402
-from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
+from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
 from pt_ros_common.qos import STATUS_QOS, data_qos, input_qos  # noqa: E402
@@ -68,7 +68,6 @@ class ControllerNode(ManagedNode):
     def __init__(self) -> None:
         super().__init__("controller", "controller", build_controller)
         self.law = None
-        self._timer = None
         self._clear()
 
     def _clear(self) -> None:
@@ -105,24 +104,14 @@ class ControllerNode(ManagedNode):
     def start(self) -> None:
         if not self.lockstep:
             # trigger: timer evaluates the law on it; trigger: input only checks staleness
-            self._timer = self.create_timer(1.0 / self.params.values["rate_hz"], self._tick,
-                                            clock=WALL)
+            self.active_timer(1.0 / self.params.values["rate_hz"], self._tick)
 
     def stop(self) -> None:
         """u = 0 once (stamped with the last input's time), then silence."""
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-            self._timer = None
         t = self.last_input[0] if self.last_input is not None else 0.0
         self.pub.publish(t, [0.0])
         self.status_pub.publish(t, [-1.0, 0.0, 0.0, 0.0, 0.0, float(self.stale)])
         self.health.event("deactivated", f"published u = 0 for t = {t}; not answering")
-
-    def teardown(self) -> None:
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-            self._timer = None
-        super().teardown()
 
     def on_params(self, values: dict, built) -> None:
         # used from the next sample on; a changed reference.setpoint begins a new segment there

@@ -32,7 +32,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.config import build_observer  # noqa: E402
-from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
+from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
 from pt_ros_common.qos import STATUS_QOS, data_qos, input_qos  # noqa: E402
@@ -46,7 +46,6 @@ class ObserverNode(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__("observer", "observer", build_observer)
-        self._timer = None
 
     # -- lifecycle ---------------------------------------------------------------------------
     def setup(self, built) -> None:
@@ -68,17 +67,7 @@ class ObserverNode(ManagedNode):
 
     def start(self) -> None:
         if not self.lockstep:
-            self._timer = self.create_timer(1.0 / self.params.values["rate_hz"], self._tick,
-                                            clock=WALL)
-
-    def stop(self) -> None:
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-            self._timer = None
-
-    def teardown(self) -> None:
-        self.stop()
-        super().teardown()
+            self.active_timer(1.0 / self.params.values["rate_hz"], self._tick)
 
     def _new_episode(self) -> None:
         self.obs.reset()

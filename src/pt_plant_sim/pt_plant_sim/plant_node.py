@@ -60,7 +60,7 @@ from pt_core.joint import check_plant_interface  # noqa: E402
 from pt_core.simulate import sample_index, sample_time  # noqa: E402
 from pt_plant_sim.joint_mode import JointInterface  # noqa: E402
 from pt_ros_common.health import DurationHistogram, TimerStats  # noqa: E402
-from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
+from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
 from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos, input_qos  # noqa: E402
@@ -82,7 +82,6 @@ class PlantNode(ManagedNode):
         super().__init__("plant", "plant", build_plant)
         self.timing: Optional[TimerStats] = None
         self.latency = DurationHistogram()
-        self._timer = None
         self.joint_io = None   # interface: joint (pt_plant_sim.joint_mode.JointInterface)
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -116,21 +115,12 @@ class PlantNode(ManagedNode):
     def start(self) -> None:
         if self.lockstep:
             period = min(0.02, self.params.values["lockstep_timeout"])
-            self._timer = self.create_timer(period, self._watchdog, clock=WALL)
+            self.active_timer(period, self._watchdog)
         else:
-            self._timer = self.create_timer(self.dt, self._tick, clock=WALL)
+            self.active_timer(self.dt, self._tick)
         if self.started and not self.done:
             self.last_publish = -1e9   # resume: re-send the sample we stopped at
         self.wall0 = None   # real time: wall time counts again from this activation
-
-    def stop(self) -> None:
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-            self._timer = None
-
-    def teardown(self) -> None:
-        self.stop()
-        super().teardown()
 
     def on_params(self, values: dict, built) -> None:
         # x0, disturbance and noise apply from the next episode; substeps at once

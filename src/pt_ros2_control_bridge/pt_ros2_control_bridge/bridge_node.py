@@ -36,7 +36,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.joint import BRIDGE, JointStateReader, Rejected, build_joint_map  # noqa: E402
-from pt_ros_common.lifecycle import WALL, ManagedNode  # noqa: E402
+from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
 from pt_ros_common.qos import COMMAND_QOS, STATUS_QOS, data_qos  # noqa: E402
@@ -51,7 +51,6 @@ class BridgeNode(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__(BRIDGE, BRIDGE, build_joint_map)
-        self._timer = None
         self.map = None
         self.reader: Optional[JointStateReader] = None
 
@@ -78,20 +77,11 @@ class BridgeNode(ManagedNode):
 
     def start(self) -> None:
         self.last_joint_rx = self.last_control_rx = time.monotonic()
-        self._timer = self.create_timer(WATCHDOG_S, self._watchdog, clock=WALL)
+        self.active_timer(WATCHDOG_S, self._watchdog)
 
     def stop(self) -> None:
         """Command 0 once, then silence."""
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-            self._timer = None
         self._send_zero("deactivated")
-
-    def teardown(self) -> None:
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-            self._timer = None
-        super().teardown()
 
     def on_params(self, values: dict, built) -> None:
         pass   # the timeouts are read at each use; the rest is read-only

@@ -9,10 +9,11 @@ Every node of the loop is an ``rclpy.lifecycle.LifecycleNode``:
     create the publishers, subscriptions and services (:meth:`ManagedNode.setup`);
 ``activate``
     start working (:meth:`ManagedNode.start`: the plant's episode begins, the controller
-    answers its inputs);
+    answers its inputs); a node's working timers are made here with
+    :meth:`ManagedNode.active_timer`;
 ``deactivate``
-    stop working (:meth:`ManagedNode.stop`: the controller publishes u = 0 once, the plant
-    stops advancing);
+    stop working: the working timers are destroyed, then :meth:`ManagedNode.stop` (the
+    controller publishes u = 0 once, the plant stops advancing);
 ``cleanup`` / ``shutdown``
     stop, destroy what ``configure`` created (:meth:`ManagedNode.teardown`).
 
@@ -95,6 +96,7 @@ class ManagedNode(LifecycleNode):
         self.state_label = "unconfigured"
         self.configure_error = ""
         self._entities: list[tuple[str, Any]] = []
+        self._active_timers: list[Any] = []
         self.params = NodeParameters(self, kind, builder, self._params_changed)
         self.health = Health(self, self._health_values)
         self.health.set_state(DiagnosticStatus.OK, "unconfigured")
@@ -113,8 +115,8 @@ class ManagedNode(LifecycleNode):
         """Begin working (``activate``)."""
 
     def stop(self) -> None:
-        """Stop working (``deactivate``, and before ``cleanup`` / ``shutdown`` of an active
-        node).
+        """Stop working (``deactivate``, and before ``shutdown`` of an active node); the
+        working timers are gone already.
         """
 
     def on_params(self, values: dict, built: Any) -> None:
@@ -164,6 +166,24 @@ class ManagedNode(LifecycleNode):
         self.input_guards.append(guard)
         return guard
 
+    def active_timer(self, period: float, callback: Callable[[], None]) -> Any:
+        """A wall-clock timer that runs while the node is active (create it in
+        :meth:`start`): deactivate, cleanup, shutdown and error destroy it before
+        :meth:`stop`, so no tick comes after the node stopped.
+        """
+        timer = self.create_timer(period, callback, clock=WALL)
+        self._active_timers.append(timer)
+        return timer
+
+    def _stop_working(self) -> None:
+        """Destroy the working timers, then the subclass's :meth:`stop` (active nodes)."""
+        for timer in self._active_timers:
+            self.destroy_timer(timer)
+        self._active_timers.clear()
+        if self.active:
+            self.stop()              # may still publish (the controller's u = 0)
+            self.active = False
+
     def managed(self, kind: str, entity: Any) -> Any:
         """Register a subscription, service, timer or publisher for :meth:`teardown`."""
         self._entities.append((kind, entity))
@@ -198,8 +218,7 @@ class ManagedNode(LifecycleNode):
         return SUCCESS
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self.stop()                  # may still publish (the controller's u = 0)
-        self.active = False
+        self._stop_working()
         super().on_deactivate(state)
         self._enter("inactive")
         return SUCCESS
@@ -211,16 +230,14 @@ class ManagedNode(LifecycleNode):
         return SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        if self.active:
-            self.stop()
-            self.active = False
+        self._stop_working()
         self.teardown()
         self._enter("finalized")
         return SUCCESS
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.get_logger().error(f"error in a transition from {state.label}: cleaning up")
-        self.active = False
+        self._stop_working()
         self.teardown()
         self.params.unconfigure()
         self._enter("unconfigured")
