@@ -43,14 +43,28 @@ class Cli:
         self.exe = require_cli()
         self.launches: list[subprocess.Popen] = []
 
-    #: What a fresh ``ros2 daemon`` answers before discovery has caught up (kit README).
+    #: What ``ros2`` answers before its discovery has caught up (kit README).
     NOT_YET = ("Node not found", "does not appear to be published yet")
+
+    #: The verbs that take ``--no-daemon``.  A ``ros2 daemon`` is one per domain id on the
+    #: machine (TCP port 11511 + id), outlives the test that spawned it and answers from
+    #: its own discovery: two CI runs got "Node not found" from it for 6 s and a
+    #: ``node list`` without /plant, on a graph the probe saw whole.  Without the daemon each
+    #: command discovers the test's graph itself, as the daemon would on a quiet machine.
+    GRAPH_VERBS = {("lifecycle", "get"), ("lifecycle", "set"), ("node", "list"),
+                   ("node", "info"), ("param", "describe"), ("param", "dump"),
+                   ("param", "get"), ("param", "list"), ("param", "set"),
+                   ("topic", "echo"), ("topic", "list"), ("topic", "info")}
 
     def run(self, *args: str, timeout: float = 60.0, retry: bool = True
             ) -> subprocess.CompletedProcess:
-        """``ros2 ARGS...``; retried (4 times) while the daemon does not know the graph yet."""
+        """``ros2 ARGS...`` (``--no-daemon`` for :attr:`GRAPH_VERBS`); retried (4 times)
+        while the command does not see the node or topic yet.
+        """
+        cmd = [self.exe, *args[:2], "--no-daemon", *args[2:]] \
+            if tuple(args[:2]) in self.GRAPH_VERBS else [self.exe, *args]
         for attempt in range(4):
-            res = subprocess.run([self.exe, *args], env=self.ros.env, capture_output=True,
+            res = subprocess.run(cmd, env=self.ros.env, capture_output=True,
                                  text=True, timeout=timeout)
             text = res.stdout + res.stderr
             if not (retry and any(w in text for w in self.NOT_YET)):

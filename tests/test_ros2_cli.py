@@ -206,7 +206,7 @@ def test_topic_echo_shows_the_layout_and_node_list_the_launched_nodes(cli):
     echo = cli.run("topic", "echo", "--once", "/state")
     assert "label: t,x1,x2,x3" in echo.stdout, echo.stdout + echo.stderr
     want = ["/controller", "/plant", "/record_node"]   # the lifecycle manager has left
-    for _ in range(5):   # a fresh daemon needs a moment to see every node
+    for _ in range(5):   # discovery may need a moment to see every node
         nodes = cli.run("node", "list").stdout.split()
         ours = sorted(n for n in nodes if n != "/test_probe")
         if ours == want:
