@@ -331,16 +331,20 @@ def test_build_controller_from_any_parameters_raises_only_value_error(overrides)
         assert all(math.isfinite(v) for v in out)
 
 
+def _bad_state_laws(n: int) -> dict:
+    return {"ntv1": lambda: NTVStateFeedback(n, [0.0] * n, 6.0, 1.0, 1.0, tp=6.0),
+            "ntv0": lambda: NTVStateFeedback(n, [0.0] * n, 0.5, 1.0, 1.0, r=0),
+            "smc": lambda: PTSlidingMode(n, 6.0, 4.0, 1.0, 1.0, [0.1] * (n + 1)),
+            "linear": lambda: LinearStateFeedback([1.0, 2.0, 3.0]),
+            "song2017": lambda: Song2017(n, 6.0, 1.0, [0.6, 0.6])}
+
+
 @FUZZ
 @given(st.data(), st.sampled_from(["ntv1", "ntv0", "smc", "linear", "song2017"]))
 def test_compute_with_a_bad_state_raises_only_value_error(data, which):
     """Wrong length, NaN, Inf in x, NaN t: ValueError or some output, never another error."""
     n = 3
-    law = {"ntv1": lambda: NTVStateFeedback(n, [0.0] * n, 6.0, 1.0, 1.0, tp=6.0),
-           "ntv0": lambda: NTVStateFeedback(n, [0.0] * n, 0.5, 1.0, 1.0, r=0),
-           "smc": lambda: PTSlidingMode(n, 6.0, 4.0, 1.0, 1.0, [0.1] * (n + 1)),
-           "linear": lambda: LinearStateFeedback([1.0, 2.0, 3.0]),
-           "song2017": lambda: Song2017(n, 6.0, 1.0, [0.6, 0.6])}[which]()
+    law = _bad_state_laws(n)[which]()
     x = data.draw(st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=6))
     t = data.draw(st.one_of(times(6.0), st.just(math.nan)))
     for call in (lambda: law.compute(t, x),
@@ -352,6 +356,20 @@ def test_compute_with_a_bad_state_raises_only_value_error(data, which):
     if len(x) != n:          # a wrong length is always reported
         with pytest.raises(ValueError):
             law.compute(t, x)
+
+
+@pytest.mark.parametrize("which", ["ntv1", "ntv0", "smc", "linear", "song2017"])
+@pytest.mark.parametrize("x", [[0.0, 0.0, 1.3871089003567252e269], [1e300, -1e300, 1e300]])
+def test_a_huge_state_just_before_tp_gives_the_same_output_in_batch(which, x):
+    """Found by the fuzz test above in one run of the whole suite: the batch Song 2017 law
+    warned (an error here) on overflow where the scalar law returns -inf.  Both forms give
+    the same u, finite or not, and no warning.
+    """
+    law = _bad_state_laws(3)[which]()
+    t = 5.999999999999999
+    u = law.compute(t, x).u
+    ub = float(law.compute_batch(t, np.array(x).reshape(-1, 1))[0])
+    assert ub == u or (math.isnan(u) and math.isnan(ub)), (u, ub)
 
 
 @FUZZ
