@@ -70,7 +70,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
 from pt_ros_common.health import Health  # noqa: E402
-from pt_ros_common.lifecycle import WALL, refuse_bad_transitions  # noqa: E402
+from pt_ros_common.lifecycle import WALL, refuse_bad_transitions, transition  # noqa: E402
 
 from pt_bag.bag_io import jazzy_typestore  # noqa: E402
 from pt_bag.bag_writer import STORAGE_PLUGINS, BagWriter, qos_from_rclpy  # noqa: E402
@@ -139,6 +139,7 @@ class RecordNode(LifecycleNode):
         self.create_timer(1.0, self.health.publish, clock=WALL)
 
     # -------------------------------------------------------------- lifecycle
+    @transition
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         out = self.out or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
         try:
@@ -161,6 +162,7 @@ class RecordNode(LifecycleNode):
         self.get_logger().info(f"bag {writer.path} open ({self.storage})")
         return SUCCESS
 
+    @transition
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._discover()
         self._timer = self.create_timer(self._discovery_period, self._discover, clock=WALL)
@@ -170,17 +172,20 @@ class RecordNode(LifecycleNode):
         self.state_label = "active"
         return SUCCESS
 
+    @transition
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = False
         self.stop_subscriptions()
         self.state_label = "inactive"
         return SUCCESS
 
+    @transition
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._close()
         self.state_label = "unconfigured"
         return SUCCESS
 
+    @transition
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = False
         self.stop_subscriptions()

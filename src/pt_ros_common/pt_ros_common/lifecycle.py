@@ -25,6 +25,8 @@ activates itself unless its ``managed`` parameter is true
 
 from __future__ import annotations
 
+import functools
+import traceback
 from typing import Any, Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -38,13 +40,29 @@ from .health import Health
 from .messages import ArrayPublisher
 from .parameters import NODE_OPTIONS, BadParameterFile, NodeParameters
 
-__all__ = ["ManagedNode", "WALL"]
+__all__ = ["ManagedNode", "WALL", "transition", "refuse_bad_transitions"]
 
 SUCCESS = TransitionCallbackReturn.SUCCESS
 FAILURE = TransitionCallbackReturn.FAILURE
 
 #: The clock of every pt_control timer: wall (steady) time, whatever ``use_sim_time`` says.
 WALL = Clock(clock_type=ClockType.STEADY_TIME)
+
+
+def transition(callback):
+    """Decorate a transition callback (``on_configure`` ...): an exception it raises is logged
+    with its traceback and the transition ends in ERROR.  rclpy turns such an exception into
+    ERROR without a word, so a transition could fail with no reason anywhere.
+    """
+    @functools.wraps(callback)
+    def logged(node, state: LifecycleState) -> TransitionCallbackReturn:
+        try:
+            return callback(node, state)
+        except Exception:  # noqa: BLE001 - reported, then rclpy's ERROR path
+            node.get_logger().error(f"{callback.__name__} raised (the transition fails):\n"
+                                    f"{traceback.format_exc()}")
+            return TransitionCallbackReturn.ERROR
+    return logged
 
 
 def refuse_bad_transitions(node) -> None:
@@ -198,6 +216,7 @@ class ManagedNode(LifecycleNode):
         self._outputs.clear()
 
     # -- transitions ------------------------------------------------------------------------
+    @transition
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
             built = self.params.configure()
@@ -210,6 +229,7 @@ class ManagedNode(LifecycleNode):
         self._enter("inactive")
         return SUCCESS
 
+    @transition
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         super().on_activate(state)   # enables the lifecycle publishers first
         self.active = True
@@ -217,24 +237,28 @@ class ManagedNode(LifecycleNode):
         self._enter("active", "running")
         return SUCCESS
 
+    @transition
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_working()
         super().on_deactivate(state)
         self._enter("inactive")
         return SUCCESS
 
+    @transition
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.teardown()
         self.params.unconfigure()
         self._enter("unconfigured")
         return SUCCESS
 
+    @transition
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_working()
         self.teardown()
         self._enter("finalized")
         return SUCCESS
 
+    @transition
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.get_logger().error(f"error in a transition from {state.label}: cleaning up")
         self._stop_working()
