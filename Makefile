@@ -26,8 +26,11 @@ build: ros2_ws/install/.built
 demo: build
 	$(RUN) python -m pt_bringup.demo --example $(EXAMPLE)
 
+# the packages' tests (src/*/test: computation, no timing) two at a time, one file per worker;
+# the node-process tests (tests/: timeouts, real time) one at a time
 test: build
-	$(RUN) python -m pytest
+	$(RUN) python -m pytest -n 2 --dist loadfile src
+	$(RUN) python -m pytest tests
 
 test-core: build
 	$(RUN) python -m pytest src/pt_core/test

@@ -181,8 +181,15 @@ def test_dockerfile_installs_dependencies_with_rosdep_and_only_the_missing_keys_
 
 
 def test_make_test_runs_every_package_test_directory():
-    """pytest.ini's testpaths name every package's test/ (a new package is not forgotten)."""
+    """``make test`` runs pytest on src and tests, and pytest.ini's testpaths (a bare
+    ``pytest``) name every package's test/ (a new package is not forgotten).
+    """
+    make = (ROOT / "Makefile").read_text().split("\ntest: build\n")[1].split("\n\n")[0]
+    runs = [line.split("pytest", 1)[1].split() for line in make.splitlines()
+            if "python -m pytest" in line]
+    assert {r[-1] for r in runs} == {"src", "tests"}, make
     ini = (ROOT / "pytest.ini").read_text()
     paths = set(re.search(r"^testpaths\s*=\s*(.+)$", ini, re.M).group(1).split())
     for test_dir in sorted((ROOT / "src").glob("*/test")):
         assert str(test_dir.relative_to(ROOT)) in paths, f"{test_dir} is not in testpaths"
+    assert "tests" in paths

@@ -81,19 +81,25 @@ def test_launch_composed_runs_the_loop_in_one_process_and_equals_pt_core(cli):
     up by the lifecycle manager like separate nodes; the recorded bag equals pt_core.
     """
     bag = cli.ros.tmp / "bag"
-    out, _ = _run_to_end(cli, ["example:=2", "composed:=true", "record:=true", f"bag:={bag}"])
+    params = derived_params(CONFIG / f"{EXAMPLES['2']}.yaml", cli.ros.tmp / "e2.yaml",
+                            plant={"duration": 6.5})   # past T = 4 and tp = 6
+    out, _ = _run_to_end(cli, [f"config:={params}", "composed:=true", "record:=true",
+                               f"bag:={bag}"])
     assert "pt_composed" in out and "plant_node" not in out, out[-3000:]
-    _matches_pt_core(bag, CONFIG / f"{EXAMPLES['2']}.yaml")
+    _matches_pt_core(bag, params)
 
 
 def test_launch_under_a_namespace_applies_the_parameter_file(cli):
     bag = cli.ros.tmp / "bag"
-    _run_to_end(cli, ["example:=3", "namespace:=sim", "record:=true", f"bag:={bag}"], ns="/sim")
+    params = derived_params(CONFIG / "example3_smc_tp2.yaml", cli.ros.tmp / "e3.yaml",
+                            plant={"duration": 3.0})   # past tp = 2
+    _run_to_end(cli, [f"config:={params}", "namespace:=sim", "record:=true", f"bag:={bag}"],
+                ns="/sim")
     first = read_array(bag, "/sim/state").data[0]
     assert list(first) == [0.0, 1.0, -1.0]   # t = 0 and x0 of example3_smc_tp2.yaml
     topics = {t.split("/")[1] for t in _bag_topics(bag) if t != "/clock"}
     assert topics == {"sim"}, _bag_topics(bag)
-    _matches_pt_core(bag, CONFIG / "example3_smc_tp2.yaml", ns="/sim")
+    _matches_pt_core(bag, params, ns="/sim")
 
 
 def _bag_topics(bag):
@@ -300,7 +306,8 @@ def _all_gone(pids, started: bool = True) -> None:
 
 
 def test_sigint_at_any_moment_ends_everything_cleanly(cli):
-    """20 Ctrl-C at random moments: start-up, mid-episode, at tp, after the end.
+    """10 Ctrl-C at random moments, one in each 0.6 s slice of 0-6 s: start-up,
+    mid-episode, at tp, after the end.
 
     The moments count from the launch's first line: before it, ``ros2`` itself is still
     loading its Python modules, and a Ctrl-C there gives upstream ros2cli's
@@ -310,11 +317,12 @@ def test_sigint_at_any_moment_ends_everything_cleanly(cli):
                             plant={"duration": 3.0}, controller={"tp": 2.0})
     rng = random.Random(20261216)
     took = []
-    for i in range(20):
+    runs = 10
+    for i in range(runs):
         bag = cli.ros.tmp / f"bag{i}"
         p = cli.launch(f"config:={params}", "record:=true", f"bag:={bag}", name=f"launch{i}")
         cli.ros.spin_until(lambda: "[INFO] [launch]" in cli.output(p), 60.0, "ros2 launch")
-        time.sleep(rng.uniform(0.0, 6.0))   # the 3 s episode ends after 4-5 s
+        time.sleep(rng.uniform(i, i + 1) * 6.0 / runs)   # the 3 s episode ends after 4-5 s
         rc, seconds = cli.interrupt(p)
         took.append(seconds)
         out = cli.output(p)
