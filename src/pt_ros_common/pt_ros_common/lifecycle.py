@@ -186,8 +186,8 @@ class ManagedNode(LifecycleNode):
 
     def active_timer(self, period: float, callback: Callable[[], None]) -> Any:
         """A wall-clock timer that runs while the node is active (create it in
-        :meth:`start`): deactivate, cleanup, shutdown and error destroy it before
-        :meth:`stop`, so no tick comes after the node stopped.
+        :meth:`start`): deactivate, shutdown and error destroy it before :meth:`stop`, so
+        no tick comes after the node stopped, and a reactivated node has one timer again.
         """
         timer = self.create_timer(period, callback, clock=WALL)
         self._active_timers.append(timer)
