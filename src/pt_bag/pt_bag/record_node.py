@@ -24,6 +24,11 @@ Lifecycle (a managed node, like the loop's nodes)
   matched with every publisher the graph shows, so that what is published
   after the recorder is active is recorded: the launch file activates the plant
   only then.  Topics that appear later are picked up every ``discovery_period``.
+  The topics of ``require_topics`` (the demo and the launch file name the loop's)
+  must have a publisher this node sees: activation waits for them, within the same
+  ``match_timeout``, and fails naming the missing ones.  (Under load this node's
+  discovery can lag its peers' by seconds: a 4-demo run activated its recorder
+  before it saw the controller, whose first 423 controls then went unrecorded.)
 * ``deactivate`` writes what is queued and stops recording; ``cleanup`` /
   ``shutdown`` also close the bag and print one summary line (messages per
   topic) to stdout.
@@ -121,7 +126,9 @@ class RecordNode(LifecycleNode):
         self.storage = str(self.declare_parameter("storage", storage).value)
         self.duration = float(self.declare_parameter("duration", float(duration)).value)
         self.managed = bool(self.declare_parameter("managed", False).value)
-        self.match_timeout = float(self.declare_parameter("match_timeout", 5.0).value)
+        self.match_timeout = float(self.declare_parameter("match_timeout", 20.0).value)
+        self.require = [self.resolve_topic_name(t) for t in
+                        self.declare_parameter("require_topics", [""]).value if t]
         self._discovery_period = discovery_period
         self._writer: BagWriter | None = None
         self._pending: list[str] = []
@@ -142,7 +149,15 @@ class RecordNode(LifecycleNode):
     @transition
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         out = self.out or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        pending = []
+        for name in self.topics:
+            resolved = self.resolve_topic_name(name)
+            if resolved not in pending:
+                pending.append(resolved)
         try:
+            unrecorded = [t for t in self.require if t not in pending]
+            if unrecorded:
+                raise RuntimeError(f"require_topics {unrecorded} are not among the topics")
             if Path(out).exists():
                 raise RuntimeError(f"{out} exists already, not overwriting")
             writer = BagWriter(out, storage=self.storage,
@@ -153,20 +168,25 @@ class RecordNode(LifecycleNode):
             self.get_logger().error(f"configure failed: {self.configure_error}")
             return FAILURE
         self._writer = writer
-        self._pending = []
-        for name in self.topics:
-            resolved = self.resolve_topic_name(name)
-            if resolved not in self._pending:
-                self._pending.append(resolved)
+        self._pending = pending
         self.state_label = "inactive"
         self.get_logger().info(f"bag {writer.path} open ({self.storage})")
         return SUCCESS
 
     @transition
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        end = time.monotonic() + self.match_timeout
         self._discover()
+        while self._missing() and time.monotonic() < end:
+            time.sleep(0.02)     # the graph cache updates without spinning
+            self._discover()
+        if self._missing():
+            self.configure_error = (f"no publisher of the required topics {self._missing()} "
+                                    f"after {self.match_timeout} s")
+            self.get_logger().error(f"activate failed: {self.configure_error}")
+            return FAILURE
         self._timer = self.create_timer(self._discovery_period, self._discover, clock=WALL)
-        self._wait_matched()
+        self._wait_matched(end)
         self.active = True
         self.active_since = time.monotonic()
         self.state_label = "active"
@@ -199,9 +219,12 @@ class RecordNode(LifecycleNode):
             print(self.summary(), flush=True)
             self._writer = None
 
-    def _wait_matched(self) -> None:
-        """Until every subscription sees every publisher the graph shows (bounded)."""
-        end = time.monotonic() + self.match_timeout
+    def _missing(self) -> list[str]:
+        """The required topics not subscribed yet."""
+        return [t for t in self.require if t not in self._subs]
+
+    def _wait_matched(self, end: float) -> None:
+        """Until every subscription sees every publisher the graph shows (until ``end``)."""
         while time.monotonic() < end:
             if all(sub.get_publisher_count() >= self.count_publishers(name)
                    for name, sub in self._subs.items()):

@@ -149,7 +149,8 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
     try:
         print(f"demo: ROS_DOMAIN_ID={domain}, localhost discovery, logs in {out}")
         procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag),
-                                    "--ros-args", "-p", "managed:=true"])
+                                    "--ros-args", "-p", "managed:=true",
+                                    "-p", f"require_topics:=[{','.join(recorded)}]"])
         ros = ["--ros-args", "--params-file", str(params), *mode]
         procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
         if uses_observer:

@@ -102,11 +102,13 @@ def _nodes(context):
     def node(pkg: str, exe: str, name: str, **kw) -> None:
         nodes[name] = Node(package=pkg, executable=exe, name=name, exec_name=exe, **common, **kw)
 
-    if record:
-        bag = arg("bag") or _dt.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
-        node("pt_bag", "record_node", "record_node", arguments=["--out", bag],
-             parameters=[{k: v for k, v in overrides.items() if k != "lockstep"}])
     loop = ["controller"] + (["observer"] if cfg.uses_observer else []) + ["plant"]
+    if record:   # the recorder is active only once it sees the loop's data topics
+        bag = arg("bag") or _dt.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        require = ["state", "control"] + (["state_estimate"] if cfg.uses_observer else [])
+        node("pt_bag", "record_node", "record_node", arguments=["--out", bag],
+             parameters=[{k: v for k, v in overrides.items() if k != "lockstep"}
+                         | {"require_topics": require}])
     plant_file = []
     if record:   # the episode starts once the recorder is matched: the bag holds t = 0 on
         plant_file = [_plant_waits_for(namespace, "record_node")]
