@@ -170,6 +170,7 @@ class NTVStateFeedback:
         phase, mu, (_, phi, _) = self.law_parts(tau, e)
         return phase, mu, -self._ax(x) + r_n - phi[-1]
 
+    @np.errstate(over="ignore", invalid="ignore")   # inf/nan as the scalar law gives
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states ``x`` of shape (n, N)."""
         x = np.asarray(x, dtype=float)

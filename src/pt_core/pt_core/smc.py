@@ -162,6 +162,7 @@ class PTSlidingMode:
         phase, mu, u_raw = self._law(tau, e, self.bound(x))
         return phase, mu, u_raw + r_n
 
+    @np.errstate(over="ignore", invalid="ignore")   # inf/nan as the scalar law gives
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states ``x`` of shape (n, N)."""
         x = np.asarray(x, dtype=float)
