@@ -56,14 +56,21 @@ class Cli:
                    ("param", "get"), ("param", "list"), ("param", "set"),
                    ("topic", "echo"), ("topic", "list"), ("topic", "info")}
 
+    #: ``--spin-time`` (s) of each attempt: how long a command discovers before it looks.
+    #: The upstream 0.5 s was too short while a lockstep loop kept both cores busy: a CI
+    #: run got "Node not found" four times in a row at 0.5 s.
+    SPIN_TIMES = (1.0, 3.0, 6.0, 10.0)
+
     def run(self, *args: str, timeout: float = 60.0, retry: bool = True
             ) -> subprocess.CompletedProcess:
-        """``ros2 ARGS...`` (``--no-daemon`` for :attr:`GRAPH_VERBS`); retried (4 times)
-        while the command does not see the node or topic yet.
+        """``ros2 ARGS...`` (``--no-daemon`` and a growing ``--spin-time`` for
+        :attr:`GRAPH_VERBS`); retried (4 times) while the command does not see the node or
+        topic yet.
         """
-        cmd = [self.exe, *args[:2], "--no-daemon", *args[2:]] \
-            if tuple(args[:2]) in self.GRAPH_VERBS else [self.exe, *args]
-        for attempt in range(4):
+        graph = tuple(args[:2]) in self.GRAPH_VERBS
+        for attempt, spin in enumerate(self.SPIN_TIMES):
+            cmd = [self.exe, *args[:2], "--no-daemon", "--spin-time", str(spin), *args[2:]] \
+                if graph else [self.exe, *args]
             res = subprocess.run(cmd, env=self.ros.env, capture_output=True,
                                  text=True, timeout=timeout)
             text = res.stdout + res.stderr
