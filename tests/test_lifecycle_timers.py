@@ -9,7 +9,6 @@ only fall behind (rclpy fires a late timer once), so the upper bound on the coun
 
 from __future__ import annotations
 
-
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 from std_msgs.msg import Float64MultiArray

@@ -146,15 +146,11 @@ class Song2017:
         v = tp * mu
         mu0 = v ** m
         d = [mu0 * self._rising[j] * mu ** j for j in range(n + 1)]   # mu0^(j)
-        # a huge state near tp overflows to +-inf (or nan) in the batch as in the scalar
-        # law; the caller sees a non-finite u (the controller node then publishes 0)
-        with np.errstate(over="ignore", invalid="ignore"):
-            w = [sum(comb(i, j) * d[j] * x[i - j] for j in range(i + 1)) for i in range(n)]
-            s = w[n - 1] + sum(self.gains[i - 1] * w[i - 1] for i in range(1, n))
-            ff = sum(comb(n, j) * self._rising[j] * mu ** j * x[n - j]
-                     for j in range(1, n + 1))
-            u = (-ff - v ** self.exponent * sum(self.gains[i - 1] * w[i] for i in range(1, n))
-                 - self.k * s)
+        w = [sum(comb(i, j) * d[j] * x[i - j] for j in range(i + 1)) for i in range(n)]
+        s = w[n - 1] + sum(self.gains[i - 1] * w[i - 1] for i in range(1, n))
+        ff = sum(comb(n, j) * self._rising[j] * mu ** j * x[n - j] for j in range(1, n + 1))
+        u = (-ff - v ** self.exponent * sum(self.gains[i - 1] * w[i] for i in range(1, n))
+             - self.k * s)
         return u, mu
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
@@ -165,6 +161,7 @@ class Song2017:
             return ControlOutput(saturate(u_raw, self.u_max), PHASE_PRESCRIBED, mu, u_raw)
         return ControlOutput(0.0, PHASE_POST, 0.0, 0.0)
 
+    @np.errstate(over="ignore", invalid="ignore")   # inf/nan as the scalar law gives
     def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
         """Vectorised u for states of shape (n, N)."""
         x = np.asarray(x, dtype=float)

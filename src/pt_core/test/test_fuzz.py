@@ -358,6 +358,7 @@ def test_compute_with_a_bad_state_raises_only_value_error(data, which):
             law.compute(t, x)
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")   # also those of generated code
 @pytest.mark.parametrize("which", ["ntv1", "ntv0", "smc", "linear", "song2017"])
 @pytest.mark.parametrize("x", [[0.0, 0.0, 1.3871089003567252e269], [1e300, -1e300, 1e300],
                                [math.inf, 0.0, math.nan]])
@@ -366,8 +367,6 @@ def test_a_huge_state_just_before_tp_gives_the_same_output_in_batch(which, x):
     warned (an error here) on overflow where the scalar law returns -inf, and the batch NTV
     chain warned too.  Both forms give the same u, finite or not, and no warning.
     """
-    import warnings
-    warnings.simplefilter("error", RuntimeWarning)   # also those of generated code
     law = _bad_state_laws(3)[which]()
     t = 5.999999999999999
     u = law.compute(t, x).u
