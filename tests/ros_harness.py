@@ -24,6 +24,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray
 
+from pt_ros_common.dds_profile import ENV as DDS_PROFILE_ENV, use_deep_history
 from pt_ros_common.domain import reserve_domain
 
 REPO = Path(__file__).resolve().parents[1]
@@ -46,7 +47,12 @@ class RosTestEnv:
         self.tmp = Path(tmp)
         self.reservation = reserve_domain()
         self.domain = self.reservation.domain
+        # the probe can fall far behind a kHz loop on a loaded machine: deep readers (before
+        # this process's first participant); the nodes under test keep their own settings
+        ours = use_deep_history()
         self.env = dict(os.environ)
+        if ours:
+            del self.env[DDS_PROFILE_ENV]
         self.env.update(ROS_DOMAIN_ID=str(self.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                         ROS_HOME=str(self.tmp / "ros_home"), PYTHONUNBUFFERED="1")
         self.procs: list[subprocess.Popen] = []
@@ -136,6 +142,20 @@ class RosTestEnv:
         res = fut.result()
         assert res.success, res.message
         return res.message
+
+    def transition(self, node: str, transition_id: int, timeout: float = 20.0) -> None:
+        """Ask ``node`` (e.g. ``/controller``) for a lifecycle transition
+        (``lifecycle_msgs.msg.Transition.TRANSITION_*``) and fail unless it succeeds.
+        """
+        from lifecycle_msgs.srv import ChangeState
+        cli = self.node.create_client(ChangeState, f"{node}/change_state")
+        self.spin_until(cli.service_is_ready, timeout, f"{node}/change_state")
+        req = ChangeState.Request()
+        req.transition.id = transition_id
+        fut = cli.call_async(req)
+        self.spin_until(fut.done, timeout, f"the answer of {node}/change_state")
+        assert fut.result().success, f"transition {transition_id} of {node} refused"
+        self.node.destroy_client(cli)
 
     def wait_matched(self, subs: list, timeout: float = 30.0, settle: float = 1.0) -> None:
         """Wait until every probe subscription is matched with at least one publisher.
@@ -318,13 +338,17 @@ def diagnostics_of(box: Sequence, node: str) -> list[tuple[int, str, dict[str, s
 
 def wait_diagnostics(env: RosTestEnv, box: Sequence, node: str,
                      cond: Callable[[int, str, dict[str, str]], bool], timeout: float,
-                     what: str) -> tuple[int, str, dict[str, str]]:
-    """Spin until a /diagnostics status of ``node`` satisfies ``cond``; return it."""
+                     what: str, skip: int = 0) -> tuple[int, str, dict[str, str]]:
+    """Spin until a /diagnostics status of ``node`` satisfies ``cond``; return it.
+
+    ``skip``: ignore the first ``skip`` messages of ``box`` (``len(box)`` now: only a report
+    published from now on counts).
+    """
     seen = [0]
     hit: list = []
 
     def check() -> bool:
-        statuses = diagnostics_of(box, node)
+        statuses = diagnostics_of(box[skip:] if skip else box, node)
         for d in statuses[seen[0]:]:
             if cond(*d):
                 hit.append(d)

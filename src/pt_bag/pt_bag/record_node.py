@@ -26,9 +26,8 @@ Lifecycle (a managed node, like the loop's nodes)
   only then.  Topics that appear later are picked up every ``discovery_period``.
   The topics of ``require_topics`` (the demo and the launch file name the loop's)
   must have a publisher this node sees: activation waits for them, within the same
-  ``match_timeout``, and fails naming the missing ones.  (Under load this node's
-  discovery can lag its peers' by seconds: a 4-demo run activated its recorder
-  before it saw the controller, whose first 423 controls then went unrecorded.)
+  ``match_timeout``, and fails naming the missing ones (under load this node's
+  discovery can lag its peers' by seconds).
 * ``deactivate`` writes what is queued and stops recording; ``cleanup`` /
   ``shutdown`` also close the bag and print one summary line (messages per
   topic) to stdout.
@@ -46,10 +45,12 @@ Behaviour
 * Subscriptions are raw (``raw=True``): the CDR bytes go to the bag without
   deserialising or re-serialising, so a malformed message cannot crash the
   recorder. Requested QoS (:func:`pt_bag.ros_args.adapt_request_qos`): keep-all
-  history (a callback that falls behind a long lockstep episode loses nothing; at
-  keep-last 10000 a 24001-sample episode on a loaded machine lost samples), reliable
-  when every publisher offers reliable, otherwise best
-  effort, transient local only when every publisher offers it.
+  history (a callback that falls behind a long lockstep episode loses nothing),
+  reliable when every publisher offers reliable, otherwise best effort, transient
+  local only when every publisher offers it; ``/diagnostics`` reports it per topic
+  (``qos.<topic>``).  Each reader may hold 200000 samples, not Fast DDS's default
+  5000 (:mod:`pt_ros_common.dds_profile`): a reader more than that behind loses every
+  later sample.
 * The receive timestamp of each message is ``node.get_clock().now()`` in ns
   at the start of the callback: wall-clock (system) time by default, sim
   time when the node runs with ``use_sim_time:=true``. The sample time of
@@ -74,13 +75,14 @@ from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
+from pt_ros_common.dds_profile import use_deep_history  # noqa: E402
 from pt_ros_common.health import Health  # noqa: E402
 from pt_ros_common.lifecycle import WALL, refuse_bad_transitions, transition  # noqa: E402
 
 from pt_bag.bag_io import jazzy_typestore  # noqa: E402
 from pt_bag.bag_writer import STORAGE_PLUGINS, BagWriter, qos_from_rclpy  # noqa: E402
-from pt_bag.ros_args import (QUEUE_DEPTH, adapt_request_qos, import_message_type,  # noqa: E402
-                             keep_last_qos, split_ros_args)
+from pt_bag.ros_args import (QUEUE_DEPTH, adapt_request_qos, describe_qos,  # noqa: E402
+                             import_message_type, keep_last_qos, split_ros_args)
 
 __all__ = ["DEFAULT_TOPICS", "QUEUE_DEPTH", "RecordNode", "import_message_type",
            "split_ros_args", "adapt_request_qos", "keep_last_qos", "parse_args", "main"]
@@ -275,8 +277,7 @@ class RecordNode(LifecycleNode):
         self._subs[name] = self.create_subscription(
             msg_class, name, partial(self._on_message, name), qos, raw=True)
         self._pending.remove(name)
-        self.get_logger().info(
-            f"recording {name} [{msgtype}] ({qos.reliability.name.lower()}, keep all)")
+        self.get_logger().info(f"recording {name} [{msgtype}] ({describe_qos(qos)})")
 
     # --------------------------------------------------------------- messages
     def _on_message(self, topic: str, data: bytes) -> None:
@@ -296,7 +297,9 @@ class RecordNode(LifecycleNode):
         counts = self._writer.counts if self._writer else {}
         return ([("lifecycle", self.state_label), ("bag", str(self._writer.path) if self._writer
                                                     else ""), ("write_errors", self._write_errors)]
-                + [(f"recorded.{name}", n) for name, n in sorted(counts.items())])
+                + [(f"recorded.{name}", n) for name, n in sorted(counts.items())]
+                + [(f"qos.{name}", describe_qos(sub.qos_profile))
+                   for name, sub in sorted(self._subs.items())])
 
     @property
     def message_count(self) -> int:
@@ -366,6 +369,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     signals.STOP.running()
     if signals.STOP:
         return 0
+    use_deep_history()   # a recorder behind a fast loop must not lose its backlog
     rclpy.init(args=["pt-record", *ros], signal_handler_options=SignalHandlerOptions.NO)
     node: RecordNode | None = None
     try:

@@ -11,7 +11,7 @@ from typing import Any, Iterable, Sequence
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 __all__ = ["QUEUE_DEPTH", "split_ros_args", "import_message_type", "keep_last_qos",
-           "adapt_request_qos"]
+           "adapt_request_qos", "describe_qos"]
 
 #: History depth of the recorder's subscriptions.
 QUEUE_DEPTH = 10000  # as deep as the writers (pt_ros_common.qos.DATA_QOS): ~10 s at 1 kHz
@@ -67,6 +67,16 @@ def keep_last_qos(reliable: bool, transient: bool, depth: int) -> QoSProfile:
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE,
     )
+
+
+def describe_qos(qos: QoSProfile) -> str:
+    """``reliable, keep_all, volatile`` (or ``best_effort, keep_last 10, transient_local``):
+    a subscription's requested QoS as the recorder reports it on ``/diagnostics``.
+    """
+    history = qos.history.name.lower()
+    if qos.history == HistoryPolicy.KEEP_LAST:
+        history += f" {qos.depth}"
+    return f"{qos.reliability.name.lower()}, {history}, {qos.durability.name.lower()}"
 
 
 def adapt_request_qos(endpoint_profiles: Iterable[Any], depth: int = QUEUE_DEPTH,

@@ -9,6 +9,7 @@ reaches an integrator or a control law.
 
 from __future__ import annotations
 
+import os
 import time
 from array import array
 from typing import Callable, Optional, Sequence
@@ -19,6 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
+from .dds_profile import ENV as DDS_PROFILE_ENV
 from .messages import MalformedMessage, parse_array
 from .qos import STATUS_QOS
 
@@ -118,6 +120,7 @@ class Health:
         st.level = level
         st.message = message
         kv = [KeyValue(key=k, value=str(v)) for k, v in self._values()]
+        kv.append(KeyValue(key="dds.profiles_file", value=os.environ.get(DDS_PROFILE_ENV, "")))
         kv += [KeyValue(key=f"dropped.{k}", value=str(v)) for k, v in sorted(self.dropped.items())]
         kv += [KeyValue(key=f"events.{k}", value=str(v)) for k, v in sorted(self.events.items())]
         st.values = kv

@@ -24,6 +24,7 @@ from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.lifecycle import TransitionCallbackReturn  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
+from .dds_profile import use_deep_history  # noqa: E402
 from .realtime import set_fifo_priority  # noqa: E402
 
 __all__ = ["run_node", "run_nodes", "spin_until_stopped"]
@@ -89,6 +90,7 @@ def run_nodes(factories: Sequence[Callable[..., "rclpy.node.Node"]],
     signals.STOP.running()
     if signals.STOP:
         return 0
+    use_deep_history()   # the QoS depth a node asks for is the depth it gets
     rclpy.init(args=list(sys.argv if argv is None else argv),
                signal_handler_options=SignalHandlerOptions.NO)
     nodes: list = []

@@ -7,9 +7,9 @@ __all__ = ["DATA_QOS", "STATUS_QOS", "COMMAND_QOS", "data_qos", "input_qos"]
 #: Data topics (state, output, state_estimate, control): reliable, volatile, last 10000 samples.
 #: A reliable writer drops a sample a slow reader has not acknowledged only when its history
 #: is full, so the depth is how long a reader (a recorder, a test probe) may stall without a
-#: gap: 10 s at 1 kHz, about 1 MB per writer. At 100 a demo bag lost 9 consecutive samples,
-#: and at 1000 a probe on a loaded 2-core machine still lost some; a dead reader never blocks
-#: the loop (keep-last).
+#: gap: 10 s at 1 kHz, about 1 MB per writer; a dead reader never blocks the loop (keep-last).
+#: Fast DDS caps every endpoint at 5000 samples unless the process loads
+#: :mod:`pt_ros_common.dds_profile` (the nodes, the recorder and the test probes do).
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
