@@ -27,7 +27,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayou
 
 from pt_core.config import ClosedLoopConfig, build_controller
 from pt_core.nodes import node_specs, resolve_params
-from pt_core.simulate import simulate_sampled
+from pt_core.simulate import sample_time, simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
 from ros_harness import (CONFIG, alive, derived_params, diagnostics_of, samples_by_time,
@@ -87,12 +87,15 @@ def _injector(ros, topic: str, n_subscribers: int):
 # -- bad messages in a running lockstep loop ---------------------------------------------------
 def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
     """Malformed ``state`` (to the controller) and ``control`` (to the plant) in a running
-    Example 1 loop: dropped and counted by cause; the run equals simulate_sampled exactly.
+    Example 1 loop: dropped and counted by cause; well-formed controls for samples the plant
+    has left (what a late duplicate after a re-send is) or has not published are counted and
+    never applied; the run equals simulate_sampled exactly.  After the end the plant
+    publishes its last sample once and stays silent for many ``lockstep_timeout`` periods.
     """
     # the test's injectors are a second publisher of state and control, declared as such
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "e1.yaml",
-                            plant={"duration": 3.0}, controller={"tp": 2.5},
-                            **{"/**": {"expected_publishers": 2}})
+                            plant={"duration": 3.0, "lockstep_timeout": 0.05},
+                            controller={"tp": 2.5}, **{"/**": {"expected_publishers": 2}})
     state, control = ros.collect("state"), ros.collect("control")
     status, diag = ros.collect("/plant/status"), ros.collect("/diagnostics", DiagnosticArray)
     ros.start("pt_controller", "controller_node", params)
@@ -109,19 +112,34 @@ def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
         t = status[-1].data[0]
         _inject(inj_state, STATE, t, to_ctrl, "state")
         _inject(inj_control, ["t", "u"], t, to_plant, "control", backwards=False)
-        # well-formed, for no current sample (and far too large): the plant ignores it
-        inj_control.publish(make_array(t + 0.0123456, [1e6], ["t", "u"]))
+        # well-formed and far too large, for a sample time the plant has not published and
+        # for two it has left (the one before and the first): counted, never applied
+        k = round(t * 1000.0)
+        inj_control.publish(make_array(t + 10.0123456, [1e6], ["t", "u"]))
+        for k_past in (k - 1, 0):
+            inj_control.publish(make_array(sample_time(k_past, 1000.0), [1e6], ["t", "u"]))
     ros.spin_until(lambda: status[-1].data[2] == 1.0, 90.0, "the episode to finish")
     wait_final(ros, [state, control], 3.0)
+    # silent after the end: 2 more reports of the plant (>= 1 s, 20 lockstep_timeout periods)
+    for _ in range(2):
+        wait_diagnostics(ros, diag, "/plant", lambda level, msg, v: True, 10.0,
+                         "a report of the plant after the end", skip=len(diag))
+    assert sum(m.data[2] == 1.0 for m in status) == 1, "done = 1 published more than once"
+    assert [m.data[0] for m in state].count(3.0) == 1, "the last sample published again"
+    assert status[-1].data[0] == 3.0 and state[-1].data[0] == 3.0
 
     def counted(want):
         return lambda level, msg, v: _dropped(v) == dict(want)
     lvl, msg, _ = wait_diagnostics(ros, diag, "/controller", counted(to_ctrl), 10.0,
                                    f"controller diagnostics to report {dict(to_ctrl)}")
     assert lvl == DiagnosticStatus.WARN[0] and "dropped" in msg
-    lvl, msg, _ = wait_diagnostics(ros, diag, "/plant", counted(to_plant), 10.0,
+    lvl, msg, v = wait_diagnostics(ros, diag, "/plant", counted(to_plant), 10.0,
                                    f"plant diagnostics to report {dict(to_plant)}")
     assert lvl == DiagnosticStatus.WARN[0] and "dropped" in msg
+    assert v["dds.profiles_file"].endswith("fastdds_deep_history.xml")   # depth as asked
+    # the injected ones at least (a late answer to a re-sent sample counts there too)
+    assert int(v.get("events.control_for_past_sample", "0")) >= 4
+    assert int(v.get("events.control_for_unpublished_sample", "0")) >= 2
     print(f"\nplant: {msg!r} {dict(to_plant)}; controller: {dict(to_ctrl)}")
     assert alive(ros) == ["controller_node", "plant_node"]
     # the loop never saw them: identical to pt_core

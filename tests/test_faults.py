@@ -306,7 +306,7 @@ def test_best_effort_with_every_tenth_state_lost_still_identical(ros):
     ks = sorted(applied)
     assert ks == list(range(len(ref.t)))
     np.testing.assert_allclose([applied[k] for k in ks[1:]], ref.u[:-1], rtol=1e-12, atol=0)
-    last = [m for m in state if m.data[0] == ref.t[-1]]   # re-sent until the end
+    last = [m for m in state if m.data[0] == ref.t[-1]]   # the last sample, published once
     assert last and np.allclose(last[-1].data[1:], ref.x[-1], rtol=1e-12, atol=1e-300)
     assert np.linalg.norm(ref.x[np.nonzero(ref.t < 2.5)[0][-1]]) < 1e-6
     ros.stop(relay)
@@ -315,7 +315,7 @@ def test_best_effort_with_every_tenth_state_lost_still_identical(ros):
     assert dropped >= len(ref.t) // 10 and rx == fwd + dropped
     print(f"\nlossy relay: received {rx}, dropped {dropped}; plant events "
           f"{_events(diag, '/plant')}")
-    # (dropped also counts the final sample, re-sent every 10 ms after the end)
+    # a sample the relay dropped is re-sent after lockstep_timeout (10 ms) until answered
     wait_diagnostics(ros, diag, "/plant",
                      lambda lvl, msg, v: int(v.get("events.republish", 0)) >= len(ref.t) // 10,
                      10.0, "a re-send of every lost sample")

@@ -363,8 +363,15 @@ class PlantNode(ManagedNode):
             self.u_received = u
             self.last_control_rx = time.monotonic()
             return
-        if self.done or not self.started or t != self.t:
-            return  # an answer to an earlier sample (retransmission), or after the end
+        if self.done or not self.started:
+            return  # the answer to the last sample, or a control before the episode
+        if t != self.t:
+            # never integrated: a late answer to a sample the plant has left (the controller
+            # answers every re-sent sample), or a time the plant has not published
+            self.health.event("control_for_past_sample" if t < self.t else
+                              "control_for_unpublished_sample",
+                              f"control for t = {t} at sample t = {self.t}: not applied")
+            return
         self._advance(u)
         self._publish_sample()
 
