@@ -10,7 +10,6 @@ only fall behind (rclpy fires a late timer once), so the upper bound on the coun
 from __future__ import annotations
 
 from lifecycle_msgs.msg import Transition
-from lifecycle_msgs.srv import ChangeState
 from std_msgs.msg import Float64MultiArray
 
 from pt_ros_common.messages import make_array
@@ -18,17 +17,6 @@ from pt_ros_common.qos import DATA_QOS
 from ros_harness import CONFIG, derived_params, spin_for
 
 RATE_HZ = 50.0
-
-
-def _transition(ros, node: str, transition_id: int) -> None:
-    cli = ros.node.create_client(ChangeState, f"{node}/change_state")
-    ros.spin_until(cli.service_is_ready, 20.0, f"{node}/change_state")
-    req = ChangeState.Request()
-    req.transition.id = transition_id
-    fut = cli.call_async(req)
-    ros.spin_until(fut.done, 20.0, f"the answer of {node}/change_state")
-    assert fut.result().success, f"transition {transition_id} of {node} refused"
-    ros.node.destroy_client(cli)
 
 
 def _controls_in(ros, control, seconds: float) -> int:
@@ -55,11 +43,11 @@ def test_deactivate_stops_the_timer_and_activate_makes_exactly_one(ros):
     limit = 1.3 * RATE_HZ * window
     assert 0 < _controls_in(ros, control, window) <= limit
     for cycle in range(2):
-        _transition(ros, "/controller", Transition.TRANSITION_DEACTIVATE)
+        ros.transition("/controller", Transition.TRANSITION_DEACTIVATE)
         spin_for(ros, 0.3)                  # the u = 0 of deactivate arrives
         assert control[-1].data[1] == 0.0
         assert _controls_in(ros, control, 0.5) == 0, "controls while inactive"
-        _transition(ros, "/controller", Transition.TRANSITION_ACTIVATE)
+        ros.transition("/controller", Transition.TRANSITION_ACTIVATE)
         n = _controls_in(ros, control, window)
         print(f"cycle {cycle}: {n} controls in {window} s")
         assert 0 < n <= limit, f"cycle {cycle}: {n} controls in {window} s at {RATE_HZ} Hz"
