@@ -19,6 +19,7 @@
   <!-- rosbags comes from pip (this key installs it with pip); README gives the version range -->
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-ruamel.yaml</exec_depend>
+  <exec_depend>pt_core</exec_depend>
   <exec_depend>pt_ros_common</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -39,6 +39,7 @@ __all__ = [
     "iter_messages",
     "read_array",
     "read_metadata",
+    "read_trajectory",
 ]
 
 FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
@@ -193,6 +194,14 @@ class ArrayTopic:
         """Return the column called ``label``."""
         return self.data[:, self.labels.index(label)]
 
+    def unique(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(t, values)``: one row per sample time, in time order, the first copy of each
+        (a lockstep re-send, or the u = 0 of a deactivation, repeats a time); ``values`` are
+        the columns after ``t``.
+        """
+        t, idx = np.unique(self.t, return_index=True)
+        return t, self.data[idx, 1:]
+
     def __len__(self) -> int:
         return int(self.receive_ns.shape[0])
 
@@ -235,3 +244,32 @@ def read_array(path: Path | str, topic: str) -> ArrayTopic:
     for i, r in enumerate(rows):
         data[i, : r.shape[0]] = r
     return ArrayTopic(name, labels, np.asarray(stamps, dtype=np.int64), data)
+
+
+def read_trajectory(path: Path | str, controller: Any = None, state_topic: str = "state",
+                    control_topic: str = "control", estimate_topic: str | None = None) -> Any:
+    """A recorded closed-loop run as a :class:`pt_core.simulate.Trajectory`.
+
+    The samples that have a state and a control of their own (and an estimate, with
+    ``estimate_topic``), each time once, in time order.  With ``controller`` (the
+    controller's resolved parameters, e.g. ``ClosedLoopConfig.controller``) the run carries
+    that file's reference (:func:`pt_core.reference.reference_along`): a setpoint or
+    trajectory changed at run time is not in it.
+    """
+    from pt_core.reference import reference_along
+    from pt_core.simulate import Trajectory
+
+    t, x = read_array(path, state_topic).unique()
+    tu, u = read_array(path, control_topic).unique()
+    common = np.intersect1d(t, tu)
+    xhat = None
+    if estimate_topic is not None:
+        te, xe = read_array(path, estimate_topic).unique()
+        common = np.intersect1d(common, te)
+        xhat = xe[np.searchsorted(te, common)]
+    xs = x[np.searchsorted(t, common)]
+    us = u[np.searchsorted(tu, common), 0]
+    ref = seg_start = None
+    if controller is not None:
+        ref, seg_start = reference_along(controller, common)
+    return Trajectory(common, xs, us, xs[:, 0], xhat, ref=ref, segment_start=seg_start)

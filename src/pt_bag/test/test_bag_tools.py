@@ -372,11 +372,30 @@ def test_plot_png(procs: Procs, tmp_path: Path) -> None:
     rc, out, err = procs.finish(procs.module("pt_bag.plot_bag", bag, "--out", out_dir,
                                              "--tp", "0.5", "--dpi", "100"))
     assert rc == 0, err
-    names = {"states.png", "control.png", "state_norm.png", "estimation_error.png"}
+    names = {"states.png", "control.png", "norm.png", "estimation_error.png"}
     assert {p.name for p in out_dir.iterdir()} == names
     for name in names:
         data = (out_dir / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+
+
+def test_plot_a_setpoint_run_with_its_parameter_file(procs: Procs, tmp_path: Path) -> None:
+    """``--params-file``: the marks are the file's reach times (start + tp), the figures the
+    error's; a file that is not a valid parameter file is an error, not a silent plot.
+    """
+    bag = tmp_path / "syn"
+    write_synthetic_bag(bag, n=1000)
+    params = SRC / "pt_bringup" / "config" / "example4_setpoints.yaml"
+    out_dir = tmp_path / "png"
+    rc, out, err = procs.finish(procs.module("pt_bag.plot_bag", bag, "--out", out_dir,
+                                             "--params-file", params, "--dpi", "80"))
+    assert rc == 0, err
+    assert {p.name for p in out_dir.iterdir()} == {"states.png", "control.png", "norm.png"}
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    order: 0\n")
+    rc, out, err = procs.finish(procs.module("pt_bag.plot_bag", bag, "--out", tmp_path / "x",
+                                             "--params-file", bad))
+    assert rc == 1 and "pt-plot: error:" in err and "order" in err, err
 
 
 def test_replay_timed_with_remap_and_rate(procs: Procs, tmp_path: Path) -> None:

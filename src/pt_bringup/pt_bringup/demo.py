@@ -211,39 +211,23 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
     return bag
 
 
-def _unique(arr) -> tuple[np.ndarray, np.ndarray]:
-    """Samples by time, first occurrence (lockstep retransmissions are identical)."""
-    t, idx = np.unique(arr.t, return_index=True)
-    return t, arr.data[idx, 1:]
-
-
 def analyse(bag: Path, params: Path, out: Path, check_reference: bool = True) -> dict:
     """Metrics, plots and the pt_core cross-check of a recorded run."""
-    from pt_bag.bag_io import read_array
+    from pt_bag.bag_io import read_trajectory
     from pt_core.config import ClosedLoopConfig
     from pt_core.report import write_report
-    from pt_core.reference import reference_along
-    from pt_core.simulate import Trajectory, simulate_sampled
+    from pt_core.simulate import simulate_sampled
 
     cfg = ClosedLoopConfig.from_file(str(params))
-    t, x = _unique(read_array(bag, "state"))
-    tu, u = _unique(read_array(bag, "control"))
-    common = np.intersect1d(t, tu)
-    xs = x[np.searchsorted(t, common)]
-    us = u[np.searchsorted(tu, common), 0]
-    xhat = None
-    if cfg.uses_observer:
-        te, xe = _unique(read_array(bag, "state_estimate"))
-        xhat = xe[np.searchsorted(te, common)]
-    ref, seg_start = reference_along(cfg.controller, common)
-    tr = Trajectory(common, xs, us, xs[:, 0], xhat, ref=ref, segment_start=seg_start)
+    tr = read_trajectory(bag, cfg.controller,
+                         estimate_topic="state_estimate" if cfg.uses_observer else None)
     extra = {}
     if check_reference:
         ref = simulate_sampled(cfg)
-        both, i_run, i_ref = np.intersect1d(common, ref.t, return_indices=True)
+        both, i_run, i_ref = np.intersect1d(tr.t, ref.t, return_indices=True)
         scale = np.maximum(np.abs(ref.u[i_ref]), 1e-300)
-        extra["samples_recorded_vs_pt_core"] = f"{common.size}/{ref.t.size}"
-        extra["max_rel_diff_u_vs_pt_core"] = float(np.max(np.abs(us[i_run] - ref.u[i_ref])
+        extra["samples_recorded_vs_pt_core"] = f"{tr.t.size}/{ref.t.size}"
+        extra["max_rel_diff_u_vs_pt_core"] = float(np.max(np.abs(tr.u[i_run] - ref.u[i_ref])
                                                           / scale))
     return write_report(str(out), tr, cfg.tp, cfg.T, title=params.stem, extra=extra)
 
@@ -295,7 +279,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "(default %(default)s)")
     args = ap.parse_args(argv)
     from pt_core.config import ClosedLoopConfig
-    from pt_core.metrics import segment_verdicts
+    from pt_core.report import format_metrics
     try:
         params = resolve_config("" if args.params_file else args.example, args.params_file or "")
         cfg = ClosedLoopConfig.from_file(str(params))
@@ -312,15 +296,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RuntimeError as exc:
         print(f"demo: failed: {exc}", file=sys.stderr)
         return 1
-    width = max(len(k) for k in metrics)
-    print(f"\n{'metric':<{width}}  value")
-    print(f"{'-' * width}  {'-' * 24}")
-    for key, val in metrics.items():
-        if key != "segments":
-            print(f"{key:<{width}}  {val}")
-    lines, missed = segment_verdicts(metrics.get("segments"))
-    for line in lines:
-        print(line)
+    table, missed = format_metrics(metrics)
+    print(f"\n{table}")
     print(f"\nbag: {bag}\nplots: {', '.join(sorted(p.name for p in out.glob('*.png')))}")
     steps = int(round(cfg.plant["duration"] * cfg.plant["rate_hz"])) + 1
     failure = reference_failure(metrics, steps if args.realtime else None, args.min_matched)

@@ -24,8 +24,7 @@ import sys
 from typing import Sequence
 
 from .config import ClosedLoopConfig
-from .metrics import segment_verdicts
-from .report import write_report
+from .report import format_metrics, write_report
 from .simulate import simulate_continuous, simulate_sampled
 
 __all__ = ["main", "run"]
@@ -66,13 +65,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RuntimeError as exc:  # e.g. the continuous reference's solver gave up
         print(f"pt-sim: run failed: {exc}", file=sys.stderr)
         return 1
-    width = max(len(k) for k in metrics)
-    for key, val in metrics.items():
-        if key != "segments":
-            print(f"{key:<{width}}  {val}")
-    lines, missed = segment_verdicts(metrics.get("segments"), args.tol)
-    for line in lines:
-        print(line)
+    table, missed = format_metrics(metrics, args.tol)
+    print(table)
     if missed:
         print(f"pt-sim: {missed} segment(s) missed the setpoint at the reach time",
               file=sys.stderr)

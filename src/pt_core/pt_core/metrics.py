@@ -39,34 +39,46 @@ def compute_metrics(tr: Trajectory, tp: float | None, T: float | None = None) ->
     Returns
     -------
     dict
-        ``norm_x_at_tp`` (||x|| at the last sample before tp), ``max_abs_u`` and
-        ``int_u2`` (over [0, tp)), ``settle_time_1e-3`` (first t after which
-        ||x|| stays below 1e-3, None if it never does), ``final_norm_x``,
-        ``max_abs_u_all``, ``finite`` (no NaN/Inf anywhere), and with an
-        observer ``est_error_at_T`` and ``final_est_error``; with a reference
-        ``segments`` (:func:`segment_metrics`).
+        Regulation to 0: ``norm_x_at_tp`` (||x|| at the last sample before tp),
+        ``t_last_sample_before_tp``, ``max_abs_u`` and ``int_u2`` (over [0, tp)),
+        ``settle_time_1e-3`` (first t after which ||x|| stays below 1e-3, None if it never
+        does), ``final_norm_x``.  With a reference (``tr.ref``) the same figures of the
+        error e = x - r, each segment's tp counted from its start: first ``norm_e_at_tp``
+        (per segment, ||e|| at the last sample before its start + tp; None when it was cut
+        short), then ``max_abs_u`` and ``int_u2`` over the whole run, ``settle_time_1e-3``
+        of ||e||, ``final_norm_e``.  Always: ``max_abs_u_all``, ``finite`` (no NaN/Inf
+        anywhere), ``samples``, ``tp``; with an observer ``est_error_at_T`` and
+        ``final_est_error``; with a reference ``segments`` (:func:`segment_metrics`).
     """
     t = tr.t
-    norm = np.linalg.norm(tr.x, axis=1)
-    end = t[-1] if tp is None else tp
-    pre = t < end
-    i_tp = int(np.nonzero(pre)[0][-1]) if np.any(pre) else 0
+    tracking = tr.ref is not None and tr.segment_start is not None
     dt_next = np.diff(np.append(t, t[-1] + (t[1] - t[0] if t.size > 1 else 0.0)))
-    hold = np.clip(np.minimum(t + dt_next, end) - t, 0.0, None)
-    m = {
-        "norm_x_at_tp": float(norm[i_tp]),
-        "t_last_sample_before_tp": float(t[i_tp]),
+    m: dict = {}
+    if tracking:   # the error; each segment has its own tp: u over the whole run
+        norm = np.linalg.norm(tr.x - tr.ref, axis=1)
+        pre, hold = np.ones(t.size, dtype=bool), dt_next
+        segments = segment_metrics(tr, tp)
+        m["norm_e_at_tp"] = [seg.get("norm_e_at_reach") for seg in segments]
+    else:
+        norm = np.linalg.norm(tr.x, axis=1)
+        end = t[-1] if tp is None else tp
+        pre = t < end
+        hold = np.clip(np.minimum(t + dt_next, end) - t, 0.0, None)
+        i_tp = int(np.nonzero(pre)[0][-1]) if np.any(pre) else 0
+        m["norm_x_at_tp"] = float(norm[i_tp])
+        m["t_last_sample_before_tp"] = float(t[i_tp])
+    m.update({
         "max_abs_u": float(np.max(np.abs(tr.u[pre]))) if np.any(pre) else 0.0,
         "int_u2": float(np.sum(tr.u[pre] ** 2 * hold[pre])),
         "settle_time_1e-3": _settle_time(t, norm, 1e-3),
-        "final_norm_x": float(norm[-1]),
+        "final_norm_e" if tracking else "final_norm_x": float(norm[-1]),
         "max_abs_u_all": float(np.max(np.abs(tr.u))),
         "finite": bool(np.all(np.isfinite(tr.x)) and np.all(np.isfinite(tr.u))),
         "samples": int(t.size),
         "tp": tp,
-    }
-    if tr.segment_start is not None:
-        m["segments"] = segment_metrics(tr, tp)
+    })
+    if tracking:
+        m["segments"] = segments
     if tr.xhat is not None:
         err = np.linalg.norm(tr.x - tr.xhat, axis=1)
         m["final_est_error"] = float(err[-1])

@@ -1,38 +1,82 @@
-"""Paper-style figures of a run (states, u, ||x|| on a log axis, estimation error)."""
+"""The figures of a run, whoever made it (``pt-sim``, the demo, ``pt-plot`` of a bag).
+
+One style (:data:`PAPER_STYLE`, a single-column paper figure) and one set of names:
+``states.png``, ``control.png``, ``norm.png`` and, with an observer, ``estimation_error.png``.
+A run with a reference shows the error: r dashed over x1 in ``states.png``, each segment's
+reach time (its start + tp) marked, and ``norm.png`` is ||x - r||.
+"""
 
 from __future__ import annotations
 
+import math
 import os
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 
-__all__ = ["plot_run"]
+__all__ = ["PAPER_STYLE", "FIGURES", "plot_run"]
+
+#: matplotlib rc settings of every figure.
+PAPER_STYLE = {
+    "font.family": "serif",
+    "font.size": 9,
+    "axes.labelsize": 9,
+    "axes.titlesize": 9,
+    "legend.fontsize": 8,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
+    "lines.linewidth": 1.2,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linestyle": ":",
+    "figure.figsize": (3.5, 2.4),
+    "savefig.bbox": "tight",
+    "savefig.pad_inches": 0.02,
+    "mathtext.fontset": "cm",
+}
+
+#: The figures :func:`plot_run` can write (each only when it has its data).
+FIGURES = ("states", "control", "norm", "estimation_error")
 
 
-def plot_run(out_dir: str, t: np.ndarray, x: np.ndarray, u: np.ndarray,
+def _positive(values: np.ndarray) -> np.ndarray:
+    """``values`` with entries <= 0 (or NaN) as NaN: gaps on a log axis, not errors."""
+    values = np.asarray(values, dtype=float)
+    return np.where(values > 0, values, np.nan)
+
+
+def plot_run(out_dir: str, t: np.ndarray, x: np.ndarray, u: Optional[np.ndarray] = None,
              xhat: Optional[np.ndarray] = None, tp: float | None = None,
              T: float | None = None, title: str = "", t_u: np.ndarray | None = None,
-             t_xhat: np.ndarray | None = None) -> list[str]:
-    """Write ``states.png``, ``control.png``, ``norm.png`` (and ``estimation_error.png``).
+             t_xhat: np.ndarray | None = None, ref: np.ndarray | None = None,
+             reach_times: Sequence[float] = (), dpi: int = 200, fmt: str = "png"
+             ) -> list[str]:
+    """Write the figures of a run into ``out_dir`` (created); return their paths.
 
     Parameters
     ----------
     out_dir : str
-        Directory for the PNG files (created).
     t, x : arrays
         Sample times (N,) and states (N, n).
-    u : array
-        Controls, sampled at ``t_u`` (default ``t``), drawn as a staircase.
+    u : array, optional
+        Controls, sampled at ``t_u`` (default ``t``), drawn as a staircase; no
+        ``control`` figure without it.
     xhat : array, optional
-        Estimates (M, n) at ``t_xhat`` (default ``t``).
+        Estimates (M, n) at ``t_xhat`` (default ``t``): drawn dashed over the states, and
+        ``estimation_error`` (the state interpolated at ``t_xhat``).
     tp, T : float, optional
-        Marked as dashed vertical lines.
-
-    Returns
-    -------
-    list of str
-        Paths written.
+        The law's prescribed time and the observer's, marked by vertical lines.  With a
+        reference ``tp`` counts from each segment's start: ``reach_times`` are marked
+        instead.
+    title : str
+        Title of the states figure.
+    ref : (N, n) array, optional
+        The reference r, r', ... at ``t``: r is drawn dashed over x1, and ``norm`` is
+        ||x - ref||.
+    reach_times : sequence of float
+        With ``ref``: each segment's start + tp.
+    dpi, fmt : int, str
+        Resolution and image format (matplotlib's: png, pdf, svg, ...).
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -44,63 +88,64 @@ def plot_run(out_dir: str, t: np.ndarray, x: np.ndarray, u: np.ndarray,
     paths: list[str] = []
 
     def marks(ax) -> None:
-        if tp is not None:
-            ax.axvline(tp, color="k", ls="--", lw=0.8, label=f"$t_p$ = {tp:g} s")
-        if T is not None:
-            ax.axvline(T, color="gray", ls=":", lw=0.8, label=f"$T$ = {T:g} s")
+        if ref is not None:
+            for j, tr in enumerate(reach_times):
+                ax.axvline(tr, color="0.35", ls="--", lw=0.8,
+                           label="reach (start + $t_p$)" if j == 0 else None)
+        elif tp is not None and math.isfinite(tp):
+            ax.axvline(tp, color="0.35", ls="--", lw=0.8, label=f"$t_p$ = {tp:g} s")
+        if T is not None and math.isfinite(T):
+            ax.axvline(T, color="0.55", ls=":", lw=0.8, label=f"$T$ = {T:g} s")
 
     def save(fig, name: str) -> None:
-        path = os.path.join(out_dir, name)
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
+        path = os.path.join(out_dir, f"{name}.{fmt}")
+        fig.savefig(path, dpi=dpi)
         plt.close(fig)
         paths.append(path)
 
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    for i in range(x.shape[1]):
-        ax.plot(t, x[:, i], label=f"$x_{i + 1}$")
-        if xhat is not None:
-            ax.plot(t_xhat, xhat[:, i], ls="--", label=f"$\\hat x_{i + 1}$")
-    marks(ax)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("state")
-    ax.set_title(title or "states")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    save(fig, "states.png")
-
-    fig, ax = plt.subplots(figsize=(6.4, 3.0))
-    ax.step(t_u, u, where="post", color="C3", label="u")
-    marks(ax)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("u")
-    ax.set_title("control input")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    save(fig, "control.png")
-
-    fig, ax = plt.subplots(figsize=(6.4, 3.0))
-    ax.semilogy(t, np.maximum(np.linalg.norm(x, axis=1), 1e-300), label="$\\|x\\|$")
-    marks(ax)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("$\\|x\\|$")
-    ax.set_title("state norm (log)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    save(fig, "norm.png")
-
-    if xhat is not None:
-        xs = np.array([np.interp(t_xhat, t, x[:, i]) for i in range(x.shape[1])]).T
-        err = np.linalg.norm(xs - xhat, axis=1)
-        fig, ax = plt.subplots(figsize=(6.4, 3.0))
-        ax.semilogy(t_xhat, np.maximum(err, 1e-300), color="C2",
-                    label="$\\|x - \\hat x\\|$")
+    with plt.rc_context(PAPER_STYLE):
+        fig, ax = plt.subplots()
+        for i in range(x.shape[1]):
+            ax.plot(t, x[:, i], label=f"$x_{i + 1}$")
+            if xhat is not None:
+                ax.plot(t_xhat, xhat[:, i], ls="--", label=f"$\\hat x_{i + 1}$")
+        if ref is not None:
+            ax.plot(t, ref[:, 0], color="k", ls="--", lw=1.0, label="$r$")
         marks(ax)
-        ax.set_xlabel("t (s)")
-        ax.set_title("estimation error (log)")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
-        save(fig, "estimation_error.png")
+        ax.set_xlabel("$t$ [s]")
+        ax.set_ylabel("state")
+        if title:
+            ax.set_title(title)
+        ax.legend(loc="best", ncol=min(3, x.shape[1] + 1))
+        save(fig, "states")
+
+        if u is not None:
+            fig, ax = plt.subplots()
+            ax.step(t_u, u, where="post", color="C3", label="$u$")
+            marks(ax)
+            ax.set_xlabel("$t$ [s]")
+            ax.set_ylabel("$u$")
+            ax.legend(loc="best")
+            save(fig, "control")
+
+        fig, ax = plt.subplots()
+        err = x - ref if ref is not None else x
+        label = "$\\|x - r\\|$" if ref is not None else "$\\|x\\|$"
+        ax.semilogy(t, _positive(np.linalg.norm(err, axis=1)), color="k", label=label)
+        marks(ax)
+        ax.set_xlabel("$t$ [s]")
+        ax.set_ylabel(label)
+        ax.legend(loc="best")
+        save(fig, "norm")
+
+        if xhat is not None and len(t_xhat):
+            xs = np.array([np.interp(t_xhat, t, x[:, i]) for i in range(x.shape[1])]).T
+            fig, ax = plt.subplots()
+            ax.semilogy(t_xhat, _positive(np.linalg.norm(xs - xhat, axis=1)), color="C2",
+                        label="$\\|x - \\hat x\\|$")
+            marks(ax)
+            ax.set_xlabel("$t$ [s]")
+            ax.set_ylabel("$\\|x - \\hat x\\|$")
+            ax.legend(loc="best")
+            save(fig, "estimation_error")
     return paths
-
-

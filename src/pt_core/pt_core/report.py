@@ -7,7 +7,7 @@ things every time, with the same names:
   value with 17 significant digits;
 * ``metrics.json``: :func:`pt_core.metrics.compute_metrics` plus the caller's entries;
 * the figures of :func:`pt_core.plotting.plot_run`: ``states.png``, ``control.png``,
-  ``norm.png`` (and ``estimation_error.png``).
+  ``norm.png`` (and ``estimation_error.png``); with a reference they show the error.
 """
 
 from __future__ import annotations
@@ -18,13 +18,10 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from .metrics import compute_metrics
+from .metrics import SEGMENT_TOL, compute_metrics, segment_verdicts
 from .simulate import Trajectory
 
-__all__ = ["write_report", "write_trajectory_csv", "FILES"]
-
-#: What :func:`write_report` writes (the figures only with ``plots``).
-FILES = ("trajectory.csv", "metrics.json", "states.png", "control.png", "norm.png")
+__all__ = ["write_report", "write_trajectory_csv", "reach_times", "format_metrics"]
 
 
 def write_trajectory_csv(path: str, tr: Trajectory) -> None:
@@ -66,5 +63,25 @@ def write_report(out_dir: str, tr: Trajectory, tp: Optional[float], T: Optional[
         json.dump(metrics, fh, indent=2)
     if plots:
         from .plotting import plot_run
-        plot_run(out_dir, tr.t, tr.x, tr.u, tr.xhat, tp, T, title=title)
+        plot_run(out_dir, tr.t, tr.x, tr.u, tr.xhat, tp, T, title=title, ref=tr.ref,
+                 reach_times=reach_times(tr.segment_start, tp))
     return metrics
+
+
+def reach_times(segment_start: Optional[np.ndarray], tp: Optional[float]) -> list[float]:
+    """Each segment's start + tp (none without a reference or a tp)."""
+    if segment_start is None or tp is None:
+        return []
+    return [float(s + tp) for s in np.unique(segment_start)]
+
+
+def format_metrics(metrics: Mapping[str, Any], tol: float = SEGMENT_TOL) -> tuple[str, int]:
+    """The metrics table that ``pt-sim`` and the demo print, then one verdict line per
+    segment (:func:`pt_core.metrics.segment_verdicts`); and how many segments missed.
+    """
+    rows = {k: v for k, v in metrics.items() if k != "segments"}
+    width = max(len(k) for k in rows)
+    lines = [f"{'metric':<{width}}  value", f"{'-' * width}  {'-' * 24}"]
+    lines += [f"{key:<{width}}  {val}" for key, val in rows.items()]
+    verdicts, missed = segment_verdicts(metrics.get("segments"), tol)
+    return "\n".join(lines + verdicts), missed

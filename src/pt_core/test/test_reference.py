@@ -278,8 +278,22 @@ def test_pt_sim_verdict_per_segment_and_exit_status(example_path, tmp_path, caps
     assert main(["--params-file", f, "--out", str(tmp_path / "a"), "--no-plots"]) == 0
     out = capsys.readouterr().out
     assert out.count("reached (< 1e-06)") == 3, out
-    segs = json.loads((tmp_path / "a" / "metrics.json").read_text())["segments"]
+    metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    segs = metrics["segments"]
     assert [s["reach_time"] for s in segs] == [6.0, 14.0, 22.0]
+    # a setpoint run reports the error first, never ||x|| (x1 reaches r, not 0)
+    assert list(metrics)[0] == "norm_e_at_tp" and "norm_x_at_tp" not in metrics
+    assert out.lstrip().startswith("metric") and out.index("norm_e_at_tp") < out.index("int_u2")
+    # ||x - r|| at the last sample before each reach time, from the CSV and the file's
+    # setpoints (1, -0.5, 0.25; derivatives 0)
+    run = np.genfromtxt(tmp_path / "a" / "trajectory.csv", delimiter=",", names=True)
+    t, x = run["t"], np.column_stack([run["x1"], run["x2"], run["x3"]])
+    for value, start, r in zip(metrics["norm_e_at_tp"], (0.0, 8.0, 16.0), (1.0, -0.5, 0.25)):
+        i = np.nonzero(t < start + 6.0)[0][-1]
+        assert value == np.linalg.norm(x[i] - [r, 0.0, 0.0]) and value < 3e-11
+    e = np.linalg.norm(x - [0.25, 0.0, 0.0], axis=1)     # the last segment's error
+    assert metrics["final_norm_e"] == e[-1]
+    assert metrics["settle_time_1e-3"] == t[np.nonzero(e >= 1e-3)[0][-1] + 1]   # 20.853
     # ||e|| at the reach times is 2.9e-12, 2.9e-13, 8.4e-13: a bound of 1e-12 misses one
     assert main(["--params-file", f, "--out", str(tmp_path / "b"), "--no-plots",
                  "--tol", "1e-12"]) == 1
