@@ -124,7 +124,10 @@ def wait_status(ros: RosTestEnv, status, cond, timeout: float, what: str) -> Non
     ros.spin_until(lambda: len(status) > 0 and cond(status[-1].data), timeout, what)
 
 
-def started_pids(launch_output: str) -> list[int]:
-    """The pids of the processes a launch reports as started."""
+def started_pids(launch_output: str, executable: str = r"[\w.-]+") -> list[int]:
+    """The pids of the processes a launch reports as started (of one ``executable``, e.g.
+    ``plant_node``, or all).
+    """
     import re
-    return [int(m) for m in re.findall(r"process started with pid \[(\d+)\]", launch_output)]
+    return [int(m) for m in re.findall(rf"\[{executable}-\d+\]: process started with pid "
+                                       r"\[(\d+)\]", launch_output)]

@@ -8,9 +8,12 @@ without it).
 
 from __future__ import annotations
 
+import os
 import random
 import re
+import signal
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -107,38 +110,44 @@ def _bag_topics(bag):
     return sorted(bag_topics(bag))
 
 
-def _long_example1(ros, tp: float = 20.0):
-    """Example 1 with tp and duration long enough for CLI calls mid-episode."""
-    return derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "long.yaml",
-                          plant={"duration": tp + 1.0}, controller={"tp": tp})
-
-
-def _t_now(cli, window: float = 0.5) -> float:
-    """The plant's latest sample time: the largest t that a new subscription receives within
-    ``window`` s of wall time (its first sample can be an older one that the writer still
-    held when the reader matched).
+def _short_example1(ros):
+    """Example 1 past tp (3 s, 4001 samples at 1 kHz): the CLI calls mid-episode happen while
+    the loop is paused (:func:`_paused`), so the episode need not outlast them.
     """
-    fresh = cli.ros.collect("/plant/status")
-    cli.ros.spin_until(lambda: len(fresh) > 0, 30.0, "a fresh status sample")
-    end = time.monotonic() + window
-    cli.ros.spin_until(lambda: time.monotonic() > end, window + 10.0, f"{window} s")
-    t = max(m.data[0] for m in fresh)
-    cli.ros.node.destroy_subscription(fresh.sub)
-    return t
+    return derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "short.yaml",
+                          plant={"duration": 4.0}, controller={"tp": 3.0})
+
+
+@contextmanager
+def _paused(cli, launch, status):
+    """The lockstep loop held at one sample (the plant SIGSTOPped; the controller answers
+    nothing new) while the body runs CLI calls, which take seconds each on a loaded machine;
+    yields the sample time the plant stopped at (every status it published has arrived).
+    """
+    (plant,) = started_pids(cli.output(launch), "plant_node")
+    os.kill(plant, signal.SIGSTOP)
+    try:
+        seen = [len(status), time.monotonic()]
+
+        def quiet() -> bool:   # no status for 0.5 s: what was in flight has arrived
+            if len(status) != seen[0]:
+                seen[:] = [len(status), time.monotonic()]
+            return time.monotonic() - seen[1] > 0.5
+        cli.ros.spin_until(quiet, 30.0, "the paused plant's last status")
+        yield status[-1].data[0]
+    finally:
+        os.kill(plant, signal.SIGCONT)
 
 
 def test_param_set_refuses_with_the_rule_and_a_change_acts_at_the_next_sample(cli):
-    params = _long_example1(cli.ros, tp=30.0)
+    params = _short_example1(cli.ros)
     bag = cli.ros.tmp / "bag"
     status = cli.ros.collect("/plant/status")
     p = cli.launch(f"config:={params}", "record:=true", f"bag:={bag}")
-    wait_status(cli.ros, status, lambda d: d[0] > 0.05, 120.0, "the episode to start")
-    # one CLI call mid-episode (each takes seconds on a loaded machine, while the lockstep
-    # loop runs at its own pace): the refusal is checked after the episode
-    t_before = _t_now(cli)
-    res = cli.run("param", "set", "/controller", "ntv.k", "8.0")
-    assert res.stdout.strip() == "Set parameter successful", res.stdout + res.stderr
-    t_after = _t_now(cli)
+    wait_status(cli.ros, status, lambda d: d[0] > 0.5, 120.0, "t = 0.5")
+    with _paused(cli, p, status) as t_held:
+        res = cli.run("param", "set", "/controller", "ntv.k", "8.0")
+        assert res.stdout.strip() == "Set parameter successful", res.stdout + res.stderr
     wait_status(cli.ros, status, _done, 180.0, "the episode to end")
     res = cli.run("param", "set", "/controller", "ntv.k", "2.0")
     said = res.stdout + res.stderr   # upstream: the refusal on stderr, and exit code 0
@@ -146,13 +155,14 @@ def test_param_set_refuses_with_the_rule_and_a_change_acts_at_the_next_sample(cl
     got = cli.run("param", "get", "/controller", "ntv.k")
     assert "Double value is: 8.0" in got.stdout, got.stdout + got.stderr
     rc, _ = cli.interrupt(p)
-    assert rc == 0 and t_after < 29.0, t_after   # the change came before tp
-    # the recorded controls are pt_core's, with k = 8 from one sample on
+    assert rc == 0
+    # the recorded controls are pt_core's, with k = 8 from the sample after the held one on
+    # (or the held one itself, when the controller had not answered it yet)
     cfg = ClosedLoopConfig.from_file(str(params))
     base = simulate_sampled(cfg)
     tu, u = _unique(read_array(bag, "control"))
     j = int(np.nonzero(u[:, 0] != base.u)[0][0])
-    assert t_before <= tu[j] <= t_after, (tu[j], t_before, t_after)
+    assert t_held <= tu[j] <= t_held + 0.001 + 1e-12, (tu[j], t_held)
     _matches_pt_core(bag, params, changes={j: {"controller": {"ntv.k": 8.0}}})
 
 
@@ -167,16 +177,17 @@ def _fresh(cli, topic: str):
 
 
 def test_lifecycle_deactivate_holds_the_plant_activate_resumes_reset_restarts(cli):
-    params = _long_example1(cli.ros)
+    params = _short_example1(cli.ros)
     status = cli.ros.collect("/plant/status")
     p = cli.launch(f"config:={params}")
     wait_status(cli.ros, status, lambda d: d[0] > 0.5, 120.0, "t = 0.5")
     control = _fresh(cli, "/control")
-    res = cli.run("lifecycle", "set", "/controller", "deactivate")
-    assert "Transitioning successful" in res.stdout, res.stdout + res.stderr
-    assert "inactive" in cli.run("lifecycle", "get", "/controller").stdout
-    cli.ros.spin_until(lambda: len(control) and control[-1].data[1] == 0.0, 10.0,
-                       "the deactivation's u = 0")
+    with _paused(cli, p, status):
+        res = cli.run("lifecycle", "set", "/controller", "deactivate")
+        assert "Transitioning successful" in res.stdout, res.stdout + res.stderr
+        assert "inactive" in cli.run("lifecycle", "get", "/controller").stdout
+        cli.ros.spin_until(lambda: len(control) and control[-1].data[1] == 0.0, 10.0,
+                           "the deactivation's u = 0")
     held = _fresh(cli, "/plant/status")
     end = time.monotonic() + 2.0
     cli.ros.spin_until(lambda: time.monotonic() > end, 10.0, "2 s")
@@ -189,7 +200,7 @@ def test_lifecycle_deactivate_holds_the_plant_activate_resumes_reset_restarts(cl
     resumed = _fresh(cli, "/plant/status")
     res = cli.run("lifecycle", "set", "/controller", "activate")
     assert "Transitioning successful" in res.stdout, res.stdout + res.stderr
-    wait_status(cli.ros, resumed, lambda d: d[0] > t_held + 0.5, 60.0, "the plant to resume")
+    wait_status(cli.ros, resumed, lambda d: d[0] > t_held + 0.1, 60.0, "the plant to resume")
     restarted = _fresh(cli, "/plant/status")
     t_last = restarted[-1].data[0]
     diag = cli.ros.collect("/diagnostics", DiagnosticArray)
@@ -205,9 +216,13 @@ def test_lifecycle_deactivate_holds_the_plant_activate_resumes_reset_restarts(cl
 
 
 def test_topic_echo_shows_the_layout_and_node_list_the_launched_nodes(cli):
-    params = _long_example1(cli.ros)
+    # real time at 50 Hz: the loop keeps publishing for a minute at little CPU
+    params = derived_params(CONFIG / "example1_ntv.yaml", cli.ros.tmp / "rt.yaml",
+                            **{"/**": {"rate_hz": 50.0}}, plant={"duration": 60.0},
+                            controller={"tp": 50.0})
     status = cli.ros.collect("/plant/status")
-    p = cli.launch(f"config:={params}", "record:=true", f"bag:={cli.ros.tmp / 'bag'}")
+    p = cli.launch(f"config:={params}", "realtime:=true", "record:=true",
+                   f"bag:={cli.ros.tmp / 'bag'}")
     wait_status(cli.ros, status, lambda d: d[0] > 0.1, 120.0, "the episode to start")
     echo = cli.run("topic", "echo", "--once", "/state")
     assert "label: t,x1,x2,x3" in echo.stdout, echo.stdout + echo.stderr
