@@ -67,14 +67,16 @@ def test_the_graph_probe_sees_a_real_node_of_another_process():
     """nodes_on_domain against a live rclpy node in a separate process (real DDS)."""
     free = reserve_domain()   # a domain nobody uses, probed for real
     try:
-        assert nodes_on_domain(free.domain) == []
+        # (another graph that takes no lock, e.g. one in a container, may start on it any
+        # time: only the intruder's own presence is asserted)
+        assert "/intruder" not in nodes_on_domain(free.domain)
         code = ("import rclpy, sys; rclpy.init(domain_id=int(sys.argv[1])); "
                 "n = rclpy.create_node('intruder'); print('up', flush=True); sys.stdin.read()")
         p = subprocess.Popen([sys.executable, "-c", code, str(free.domain)],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         try:
             assert p.stdout.readline().strip() == "up"
-            assert nodes_on_domain(free.domain, probe_s=10.0) == ["/intruder"]
+            assert "/intruder" in nodes_on_domain(free.domain, probe_s=10.0)
         finally:
             p.stdin.close()
             p.wait(10)
