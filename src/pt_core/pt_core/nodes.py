@@ -17,6 +17,7 @@ from . import joint as _joint
 from . import observer as _observer
 from . import plant as _plant
 from . import reference as _reference
+from . import robot as _robot
 from . import predict as _predict
 from .control import U_MAX
 from .params import COMMON, ORDER, ParamSpec
@@ -83,8 +84,10 @@ _OWN: dict[str, tuple[ParamSpec, ...]] = {
     "observer": _observer.PARAMS + (OBSERVER_INPUT_TIMEOUT,),
     "controller": (LAW, FEEDBACK, TP, U_MAX, CONTROLLER_INPUT_TIMEOUT, STALE_ACTION,
                    GUARD_SWITCH, GUARD_FREEZE) + _reference.PARAMS + _predict.PARAMS,
-    # the ros2_control bridge (pt_ros2_control_bridge): not a node of pt-sim's loop
-    _joint.BRIDGE: _joint.BRIDGE_PARAMS,
+    # the ros2_control bridge (pt_ros2_control_bridge) and the MuJoCo robot (pt_mujoco_sim):
+    # not nodes of pt-sim's loop
+    _joint.BRIDGE: _robot.BRIDGE_PARAMS,
+    _robot.SIM: _robot.SIM_PARAMS + (DURATION, AUTOSTART, LOCKSTEP_TIMEOUT, PUBLISH_CLOCK),
 }
 
 
@@ -114,7 +117,7 @@ def resolve_params(node: str, values: Mapping[str, Any], ignore_unknown: bool = 
 
     Parameters
     ----------
-    node : {"plant", "observer", "controller", "ros2_control_bridge"}
+    node : {"plant", "observer", "controller", "ros2_control_bridge", "mujoco_sim"}
     values : mapping
         Parameter values (a node's section of a parameter file, or what a node holds).
     ignore_unknown : bool

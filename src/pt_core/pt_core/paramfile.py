@@ -42,8 +42,9 @@ __all__ = ["ParameterLayer", "parameter_layers", "split_layers", "flatten", "par
            "load_params_file", "NODE_NAMES"]
 
 #: The sections of a parameter file that pt_core reads (the loop's nodes, and the
-#: ros2_control bridge of pt_core.joint, which pt-sim does not run).
-NODE_NAMES = ("plant", "observer", "controller", "ros2_control_bridge")
+#: ros2_control bridge of pt_core.joint and the MuJoCo robot of pt_core.robot, which pt-sim
+#: does not run).
+NODE_NAMES = ("plant", "observer", "controller", "ros2_control_bridge", "mujoco_sim")
 #: Entry-point group of the parameter layers.
 LAYER_GROUP = "pt_core.parameter_layers"
 
