@@ -156,14 +156,14 @@ class NodeParameters:
         value = _as_value(spec, value)
         desc = descriptor_of(spec)
         if spec.kind == "double_array" and not value:
-            # rclpy types an empty list as a byte array: declare by type, then set []
-            ro = desc.read_only
-            desc.read_only = False
-            self._node.declare_parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, desc,
+            # rclpy types an empty list as a byte array: declare by type, then set [] (with
+            # a writable copy of the descriptor: rclpy keeps the object it is given)
+            writable = descriptor_of(spec)
+            writable.read_only = False
+            self._node.declare_parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, writable,
                                          ignore_override=True)
             self._node.set_parameters([Parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, [])])
-            if ro:
-                desc.read_only = True
+            if desc.read_only:
                 self._node.set_descriptor(spec.name, desc)
         else:
             self._node.declare_parameter(spec.name, value, desc, ignore_override=True)
