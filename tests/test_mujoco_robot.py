@@ -103,3 +103,114 @@ def test_lockstep_arm_with_computed_torque_equals_the_offline_loop(ros, start):
     assert np.all(np.abs(cmd) <= [20.0, 10.0])
     assert alive(ros) == ["controller_node", "controller_node", "bridge_node",
                           "mujoco_sim_node"]
+
+
+def test_lockstep_arm_without_a_model_never_commands_beyond_the_limits(ros):
+    """J u with the arm's inertias at q = 0 and gravity unmodelled (system.a = 0): the joints
+    come close (measured |e(tp)| 1.4e-3 and 9.1e-3), the law's demand near tp is clamped
+    (measured 3 and 2 clamps), and no command beyond 20 / 10 N m is ever sent.
+    """
+    params = derived_params(ARM, ros.tmp / "arm.yaml", **{
+        SIM: {"autostart": False},
+        BRIDGE: {"dynamics.model": "", "inertias": [0.335, 0.0267],
+                 "joint.effort_limit": [20.0, 10.0]}})
+    diag = ros.collect("/diagnostics", DiagnosticArray)
+    robot, states, _, commands, _ = run_episode(ros, params)
+    ref = run_lockstep(load_robot_file(str(params)))
+    ros.spin_until(lambda: len(commands) >= ref.t.size, 20.0, "the last command")
+    cmd = _commands(commands)
+    np.testing.assert_array_equal(cmd, ref.command)
+    err = ref.error_at(2.0)
+    print(f"\nlockstep arm, J u: |e(tp)| = {err}, clamps {ref.clamped}, guard {ref.tripped}")
+    assert np.all(np.abs(cmd) <= [20.0, 10.0]) and np.max(np.abs(cmd[:, 1])) == 10.0
+    assert all(e < 0.1 for e in err.values()) and ref.tripped is None
+    _, _, v = wait_diagnostics(ros, diag, f"/{BRIDGE}",
+                               lambda lvl, msg, v: v.get("t") == str(ref.t[-1]), 20.0,
+                               "the bridge's diagnostics after the episode")
+    assert {j: int(v[f"clamped.{j}"]) for j in ref.chains} == ref.clamped
+    assert sum(ref.clamped.values()) > 0 and v["guard"] == "ok"
+
+
+def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
+    """``reference.setpoint`` of /joint2/controller changed during a lockstep episode (the
+    parameter service, as ``ros2 param set``): joint2 goes to the new target in tp from the
+    change, joint1 stays at its own, up to what joint2's new motion after joint1's tp
+    disturbs (the computed torque is held over each period; measured |e| at t = 5 s:
+    joint1 4.1e-8, joint2 6.6e-10, the change at t = 0.505 s).
+    """
+    params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: {"autostart": False,
+                                                                "duration": 5.0}})
+    states = {j: ros.collect(f"{j}/state") for j in ("joint1", "joint2")}
+    status = ros.collect(f"/{SIM}/status")
+    start_robot(ros, params)
+    ros.wait_matched([b.sub for b in states.values()] + [status.sub])
+    cli = ros.node.create_client(SetParameters, "/joint2/controller/set_parameters")
+    ros.spin_until(cli.service_is_ready, 20.0, "/joint2/controller/set_parameters")
+    ros.call_trigger(f"/{SIM}/reset")
+    ros.spin_until(lambda: len(states["joint2"]) and states["joint2"][-1].data[0] >= 0.5,
+                   60.0, "t = 0.5 s")
+    req = SetParameters.Request(parameters=[Parameter(
+        name="reference.setpoint",
+        value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.3))])
+    fut = cli.call_async(req)
+    ros.spin_until(fut.done, 20.0, "the parameter change")
+    assert fut.result().results[0].successful
+    changed_at = states["joint2"][-1].data[0]
+    ros.spin_until(lambda: len(status) and status[-1].data[2] == 1.0, 90.0, "the episode")
+    ros.spin_until(lambda: states["joint2"][-1].data[0] == 5.0, 20.0, "the last sample")
+    q1 = samples_by_time(states["joint1"])[1][-1, 0]
+    q2 = samples_by_time(states["joint2"])[1][-1, 0]
+    print(f"\nsetpoint of joint2 0.3 from t ~ {changed_at}: q = {q1}, {q2}")
+    assert changed_at < 3.0                                   # the new segment ends before 5 s
+    assert abs(q1 - 0.8) < 2e-7 and abs(q2 - 0.3) < 5e-9
+
+
+# -- real time (200 Hz, wall clock): converged and limited; the accuracy is a benchmark's -------
+def _realtime(ros, params):
+    diag = ros.collect("/diagnostics", DiagnosticArray)
+    robot, states, js, commands, _ = run_episode(ros, params, timeout=60.0)
+    t, x = states["state"]
+    cmd = _commands(commands)
+    return robot, t, x, cmd, diag
+
+
+def test_realtime_pendulum_with_computed_torque_converges(ros):
+    """From q = 1 rad at rest, tau = M u + c at 200 Hz in real time (measured here |q(tp)|
+    2e-9 to 6e-8, max |tau| 3.3 N m; asserted: converged, as a loaded CI machine holds).
+    """
+    params = derived_params(PENDULUM, ros.tmp / "p.yaml", **{
+        "/**": {"system.a": [0.0, 0.0]}, SIM: {"autostart": False},
+        BRIDGE: {"dynamics.model": "pendulum"}})
+    robot, t, x, cmd, _ = _realtime(ros, params)
+    k = int(np.searchsorted(t, 3.0 - 1e-9))
+    print(f"\nreal-time pendulum, computed torque: |q(tp)| = {abs(x[k, 0]):.3g}, "
+          f"|q(end)| = {abs(x[-1, 0]):.3g}, {len(t)} states, max |tau| "
+          f"{np.max(np.abs(cmd)):.3g}")
+    assert t[0] == 0.0 and abs(x[0, 0] - 1.0) < 1e-12
+    assert abs(x[-1, 0]) < 0.05 and np.all(np.abs(cmd) <= 10.0)
+
+
+def test_realtime_linearised_pendulum_from_motion_converges_or_stops_by_the_guard(ros):
+    """q = 1 rad, q' = 2 rad/s, the linearised model: this law diverged without limits
+    (7e4 rad, 2.6e9 N m).  Now: no command beyond the 10 N m limit ever on the commands
+    topic, and the guard stops it (measured: command at its limit for 0.5 s, ERROR naming
+    joint1, latched) or it converges; the guard's ERROR holds until ~/reset.
+    """
+    params = derived_params(PENDULUM, ros.tmp / "p.yaml", **{SIM: {"autostart": False,
+                                                                   "qd0": [2.0]}})
+    robot, t, x, cmd, diag = _realtime(ros, params)
+    print(f"\nreal-time linearised pendulum from 2 rad/s: max |command| "
+          f"{np.max(np.abs(cmd)):.3g}, q(end) {x[-1, 0]:.3g}")
+    assert np.all(np.isfinite(cmd)) and np.all(np.abs(cmd) <= 10.0)
+    lvl, msg, v = wait_diagnostics(ros, diag, f"/{BRIDGE}", lambda lvl, msg, v: v.get("t") ==
+                                   str(t[-1]), 20.0, "the bridge's diagnostics")
+    if v["guard"] == "ok":
+        assert abs(x[-1, 0]) < 0.05, "neither converged nor stopped by the guard"
+        return
+    print(f"guard: {msg}")
+    assert lvl == 2 and "joint1" in msg and "divergence guard" in msg
+    stop = int(np.argmax(np.all(cmd == 0.0, axis=1) & (np.arange(len(cmd)) > 10)))
+    assert np.all(cmd[stop:] == 0.0)                             # latched: 0 from then on
+    ros.call_trigger(f"/{BRIDGE}/reset")
+    wait_diagnostics(ros, diag, f"/{BRIDGE}", lambda lvl, msg, v: v["guard"] == "ok" and
+                     lvl != 2, 20.0, "the guard released by ~/reset")
