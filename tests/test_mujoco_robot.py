@@ -214,3 +214,61 @@ def test_realtime_linearised_pendulum_from_motion_converges_or_stops_by_the_guar
     ros.call_trigger(f"/{BRIDGE}/reset")
     wait_diagnostics(ros, diag, f"/{BRIDGE}", lambda lvl, msg, v: v["guard"] == "ok" and
                      lvl != 2, 20.0, "the guard released by ~/reset")
+
+
+# -- ros2 launch pt_bringup pt_control.launch.py robot:=mujoco (the real CLI, cli_harness) -----
+def test_ros2_launch_mujoco_arm_reaches_both_targets_and_takes_a_new_setpoint(cli):
+    """The launch brings both joints to their targets at tp (lockstep: measured 1.3e-11 and
+    1.0e-11, as the offline loop); ``ros2 param set /joint2/controller reference.setpoint``
+    then a new episode (``~/reset`` of bridge and simulator) takes joint2 to the new target.
+    """
+    from cli_harness import assert_clean, started_pids, wait_status
+    ros = cli.ros
+    states = {j: ros.collect(f"{j}/state") for j in ("joint1", "joint2")}
+    status = ros.collect(f"/{SIM}/status")
+    p = cli.launch("robot:=mujoco", "model:=two_link_arm")
+    wait_status(ros, status, lambda d: d[2] == 1.0, 180.0, "the arm's episode to end")
+    ros.spin_until(lambda: all(len(b) and b[-1].data[0] == 3.0 for b in states.values()),
+                   20.0, "the last sample")
+
+    def error_at_tp(targets):
+        out = {}
+        for j, r in targets.items():
+            t, x = samples_by_time(states[j])
+            out[j] = float(abs(x[int(np.searchsorted(t, 2.0 - 1e-12)), 0] - r))
+        return out
+
+    err = error_at_tp({"joint1": 0.8, "joint2": -0.6})
+    print(f"\nros2 launch robot:=mujoco: |e(tp)| = {err}")
+    assert all(e <= ARM_BOUND for e in err.values()), err
+    res = cli.run("param", "set", "/joint2/controller", "reference.setpoint", "0.25")
+    assert "Set parameter successful" in res.stdout, res.stdout + res.stderr
+    for box in states.values():
+        box._raw.clear()
+        box._cache.clear()
+    n = len(status)
+    ros.call_trigger(f"/{BRIDGE}/reset")
+    ros.call_trigger(f"/{SIM}/reset")
+    ros.spin_until(lambda: len(status) > n + 100 and status[-1].data[2] == 1.0, 180.0,
+                   "the second episode to end")
+    ros.spin_until(lambda: all(len(b) and b[-1].data[0] == 3.0 for b in states.values()),
+                   20.0, "the last sample")
+    err = error_at_tp({"joint1": 0.8, "joint2": 0.25})
+    print(f"after ros2 param set: |e(tp)| = {err}")
+    assert all(e <= ARM_BOUND for e in err.values()), err
+    rc, _ = cli.interrupt(p)
+    out = cli.output(p)
+    assert rc == 0, out[-4000:]
+    assert_clean(out, "ros2 launch robot:=mujoco")
+    assert len(started_pids(out)) == 5      # two controllers, bridge, simulator, manager
+    assert "mujoco_sim_node" in out and "plant_node" not in out
+
+
+def test_ros2_launch_mujoco_refuses_a_file_that_does_not_fit(cli, tmp_path):
+    bad = derived_params(ARM, tmp_path / "bad.yaml", **{BRIDGE: {"joints": ["joint2",
+                                                                         "joint1"]}})
+    p = cli.launch("robot:=mujoco", f"config:={bad}")
+    assert p.wait(60) != 0
+    out = cli.output(p)
+    assert "joints: must be the same for mujoco_sim and ros2_control_bridge" in out, out[-3000:]
+    assert "process started" not in out

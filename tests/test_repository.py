@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ["pt_core", "pt_ros_common", "pt_plant_sim", "pt_observer", "pt_controller",
-            "pt_bag", "pt_bringup", "pt_ros2_control_bridge"]
+            "pt_bag", "pt_bringup", "pt_ros2_control_bridge", "pt_mujoco_sim"]
 
 
 def _entry_points(pkg: str) -> dict[str, str]:
@@ -66,9 +66,11 @@ def test_launch_files_name_real_packages_and_examples(launch):
         assert example in EXAMPLES
     helper = (ROOT / "src/pt_bringup/pt_bringup/launch_helpers.py").read_text()
     started = re.findall(r'node\("(\w+)", "(\w+)", "(\w+)"', helper)
-    started += re.findall(r'Node\(package="(\w+)", executable="(\w+)",\s+name="(\w+)"', helper)
+    started += re.findall(r'Node\(\s*package="(\w+)", executable="(\w+)",\s+name="(\w+)"', helper)
+    started += re.findall(r'\("(\w+)", "(\w+)", "(\w+)"\)', helper)   # (package, exe, name)
     assert {exe for _, exe, _ in started} == {"record_node", "controller_node", "observer_node",
-                                              "plant_node", "lifecycle_manager", "bridge_node"}
+                                              "plant_node", "lifecycle_manager", "bridge_node",
+                                              "mujoco_sim_node"}
     for pkg, exe, _ in started:
         assert exe in _entry_points(pkg), f"{pkg} has no executable {exe}"
 
@@ -89,10 +91,16 @@ def test_readme_gives_the_two_commands_and_ci_calls_the_test_one():
 
 def test_every_example_file_loads():
     from pt_core.config import ClosedLoopConfig
+    from pt_core.robot import load_robot_file
     files = sorted((ROOT / "src/pt_bringup/config").glob("*.yaml"))
-    assert len(files) == 11   # the 8 of the paper, examples 4 and 5, robot_joint_effort
+    mujoco = [f for f in files if f.stem.endswith("_mujoco")]
+    # the 8 of the paper, examples 4 and 5, robot_joint_effort; the two MuJoCo robots
+    assert len(files) - len(mujoco) == 11 and len(mujoco) == 2
     for f in files:
-        ClosedLoopConfig.from_file(str(f))
+        if f in mujoco:
+            load_robot_file(str(f))
+        else:
+            ClosedLoopConfig.from_file(str(f))
 
 
 # -- rosdep: every import declared, nothing declared that is not imported ------------------
@@ -103,6 +111,7 @@ ROSDEP_KEYS = {
     "ruamel": "python3-ruamel.yaml", "mcap": "mcap-ros2-support",
     "mcap_ros2": "mcap-ros2-support", "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis", "sympy": "python3-sympy", "mpmath": "python3-mpmath",
+    "mujoco": "python3-mujoco-core-pip",
 }
 #: ROS packages imported under their own name.
 ROS_PACKAGES = {"rclpy", "std_msgs", "std_srvs", "diagnostic_msgs", "rosgraph_msgs", "sensor_msgs",
@@ -114,7 +123,7 @@ TOOLING = {"setuptools"}
 #: type name (the loop's topics), executables the launch file starts.
 RUNTIME_ONLY = {"pt_bag": {"std_msgs", "rosgraph_msgs", "diagnostic_msgs"},
                 "pt_bringup": {"pt_plant_sim", "pt_observer", "pt_controller",
-                               "pt_ros2_control_bridge"}}
+                               "pt_ros2_control_bridge", "pt_mujoco_sim"}}
 
 
 def _imports(paths) -> set[str]:

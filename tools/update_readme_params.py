@@ -18,6 +18,7 @@ for pkg in ("pt_core", "pt_ros_common"):
 from pt_core.joint import BRIDGE  # noqa: E402
 from pt_core.nodes import NODES, node_specs  # noqa: E402
 from pt_core.params import COMMON, markdown_table  # noqa: E402
+from pt_core.robot import SIM  # noqa: E402
 from pt_core.registry import LAWS  # noqa: E402
 from pt_ros_common.deployment import SPECS as DEPLOYMENT  # noqa: E402
 
@@ -26,13 +27,13 @@ END = "<!-- END PARAMETERS -->"
 
 
 def tables() -> str:
-    """Every node's parameters: common, deployment, per node (the ros2_control bridge too),
-    per law.
+    """Every node's parameters: common, deployment, per node (the ros2_control bridge and the
+    MuJoCo robot too), per law.
     """
     shown = {s.name for s in COMMON}
     out = [markdown_table("Common to all nodes (`/**` section)", COMMON),
            markdown_table("Deployment, every node (pt_ros_common; usually in `/**`)", DEPLOYMENT)]
-    for node in NODES + (BRIDGE,):
+    for node in NODES + (BRIDGE, SIM):
         own = [s for s in node_specs(node, next(iter(LAWS))) if s.name not in shown]
         if node == "controller":
             own = [s for s in own if not any(s in law.params for law in LAWS.values())]

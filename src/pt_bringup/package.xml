@@ -26,6 +26,7 @@
   <exec_depend>pt_observer</exec_depend>
   <exec_depend>pt_controller</exec_depend>
   <exec_depend>pt_ros2_control_bridge</exec_depend>
+  <exec_depend>pt_mujoco_sim</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -4,6 +4,8 @@
         [bag:=DIR] [namespace:=NS] [use_sim_time:=true] [log_level:=debug] [realtime:=true]
         [composed:=true]
     ros2 launch pt_bringup pt_control.launch.py robot:=true [config:=FILE]   # ros2_control loop
+    ros2 launch pt_bringup pt_control.launch.py robot:=mujoco [model:=two_link_arm|pendulum]
+        [config:=FILE] [realtime:=true] [record:=true]        # a MuJoCo robot, every joint
 
 See pt_bringup.launch_helpers for what each argument does.
 """

@@ -13,7 +13,10 @@ Launch arguments: ``example`` (``1``, ``1-guas``, ``1-song``, ``2``, ``2-noise``
 timer), ``robot`` (the ros2_control loop: the plant's joint mode, a simulated robot,
 <-> ``ros2_control_bridge`` <-> controller, in real time; parameters from ``config``,
 default :data:`ROBOT_CONFIG`, checked by :func:`pt_core.joint.check_robot_loop`;
-``example`` is not used), ``composed`` (plant, observer and controller in one process,
+``example`` is not used; ``robot:=mujoco``: a MuJoCo robot, ``mujoco_sim`` <->
+``ros2_control_bridge`` <-> one controller per joint of ``controlled_joints``
+(``<joint>/controller``), parameters from ``config`` or ``model`` (:data:`MUJOCO_CONFIGS`),
+checked by :func:`pt_core.robot.load_robot_file`), ``composed`` (plant, observer and controller in one process,
 :mod:`pt_bringup.composed`; the lifecycle manager brings them up the same way).
 
 The parameter file is checked with pt_core before any node starts: a missing file, an
@@ -46,12 +49,18 @@ ARGUMENTS = {
     "realtime": ("false", "true: lockstep false, every node on its own rate_hz timer"),
     "robot": ("false", "true: plant in joint mode (a simulated ros2_control robot) + "
                        "ros2_control_bridge + controller, real time; parameters from config:= "
-                       "(default robot_joint_effort), not example:="),
+                       "(default robot_joint_effort), not example:= | mujoco: a MuJoCo robot "
+                       "(mujoco_sim) + ros2_control_bridge + one controller per joint "
+                       "(<joint>/controller); parameters from config:= or model:="),
+    "model": ("", "robot:=mujoco without config:=: two_link_arm (default) | pendulum, the "
+                  "shipped parameter file of that model"),
     "composed": ("false", "true: plant, observer and controller as nodes of one process "
                           "(pt_composed), same names, topics and parameters"),
 }
 #: The parameter file of ``robot:=true`` without ``config:=``.
 ROBOT_CONFIG = "robot_joint_effort"
+#: ``robot:=mujoco model:=NAME``: the parameter file of each shipped model.
+MUJOCO_CONFIGS = {"two_link_arm": "robot_arm_mujoco", "pendulum": "robot_pendulum_mujoco"}
 
 _TRUE = ("true", "1", "yes", "on")
 
@@ -66,8 +75,6 @@ def _flag(context, name: str) -> bool:
 
 def _nodes(context):
     """The node actions and their lifecycle manager (an ``OpaqueFunction``)."""
-    from launch.actions import RegisterEventHandler
-    from launch.event_handlers import OnProcessExit
     from launch.substitutions import LaunchConfiguration
     from launch_ros.actions import Node
 
@@ -78,6 +85,10 @@ def _nodes(context):
         return LaunchConfiguration(name).perform(context).strip()
 
     config = arg("config")
+    if arg("robot").lower() == "mujoco":
+        return _mujoco_nodes(context, arg)
+    if arg("model"):
+        raise RuntimeError("pt_control.launch.py: model:= is for robot:=mujoco")
     robot = _flag(context, "robot")
     if robot:
         config = _robot_config(config, arg("example"))
@@ -88,15 +99,9 @@ def _nodes(context):
             _check_robot(params, cfg)
     except ValueError as exc:
         raise RuntimeError(f"pt_control.launch.py: {exc}") from None
-    record, realtime = _flag(context, "record"), _flag(context, "realtime")
-    namespace, level = arg("namespace"), arg("log_level")
-    overrides = {"managed": True, "use_sim_time": _flag(context, "use_sim_time")}
-    if realtime:
-        overrides["lockstep"] = False
-    # each node in a process group of its own, with SIGINT/SIGTERM blocked until its handler
-    # is in place (pt_ros_common.signals): see blocked_start_prefix
-    common = dict(namespace=namespace, output="screen", ros_arguments=["--log-level", level],
-                  emulate_tty=False, prefix=blocked_start_prefix() or None)
+    record = _flag(context, "record")
+    namespace = arg("namespace")
+    overrides, common = _common(context, arg)
     nodes: dict[str, Node] = {}
 
     def node(pkg: str, exe: str, name: str, **kw) -> None:
@@ -130,14 +135,89 @@ def _nodes(context):
         (loop if "pt_composed" in nodes else [])
     order = [n for n in ("record_node", "observer", "controller", "ros2_control_bridge",
                          "plant") if n in managed]
+    return _managed(nodes, managed, order, common)
+
+
+def _common(context, arg) -> tuple[dict, dict]:
+    """``(overrides, common)``: the parameters and the Node arguments every node gets."""
+    overrides = {"managed": True, "use_sim_time": _flag(context, "use_sim_time")}
+    if _flag(context, "realtime"):
+        overrides["lockstep"] = False
+    # each node in a process group of its own, with SIGINT/SIGTERM blocked until its handler
+    # is in place (pt_ros_common.signals): see blocked_start_prefix
+    common = dict(namespace=arg("namespace"), output="screen",
+                  ros_arguments=["--log-level", arg("log_level")], emulate_tty=False,
+                  prefix=blocked_start_prefix() or None)
+    return overrides, common
+
+
+def _managed(nodes: dict, configure: list, activate: list, common: dict) -> list:
+    """The nodes, their lifecycle manager (configure, then activate, in these orders) and the
+    handlers that end the launch when one of them fails.
+    """
+    from launch.actions import RegisterEventHandler
+    from launch.event_handlers import OnProcessExit
+    from launch_ros.actions import Node
     manager = Node(package="pt_bringup", executable="lifecycle_manager",
                    name="lifecycle_manager", exec_name="lifecycle_manager", **common,
-                   parameters=[{"configure": managed, "activate": order, "linger": True}])
+                   parameters=[{"configure": configure, "activate": activate, "linger": True}])
     actions: list = list(nodes.values()) + [manager]
     for name, action in [*nodes.items(), ("lifecycle_manager", manager)]:
         actions.append(RegisterEventHandler(OnProcessExit(
             target_action=action, on_exit=lambda event, ctx, name=name: _exited(name, event, ctx))))
     return actions
+
+
+def _mujoco_nodes(context, arg) -> list:
+    """``robot:=mujoco``: mujoco_sim, ros2_control_bridge and a controller per joint."""
+    from launch_ros.actions import Node
+
+    from pt_bringup.examples import resolve_config
+    from pt_core.robot import load_robot_file
+
+    config, model = arg("config"), arg("model")
+    if config and model:
+        raise RuntimeError("pt_control.launch.py: robot:=mujoco takes config:= or model:=, "
+                           "not both (a file names its model)")
+    if arg("example") != ARGUMENTS["example"][0]:
+        raise RuntimeError("pt_control.launch.py: robot:=mujoco takes its parameters from "
+                           f"config:= or model:=, not example:={arg('example')}")
+    if not config and (model or "two_link_arm") not in MUJOCO_CONFIGS:
+        raise RuntimeError(f"pt_control.launch.py: model:={model}: one of "
+                           f"{', '.join(MUJOCO_CONFIGS)} (another model: config:= a file "
+                           "that names it)")
+    overrides, common = _common(context, arg)
+    try:
+        params = str(resolve_config("", config or MUJOCO_CONFIGS[model or "two_link_arm"]))
+        robot = load_robot_file(params, arg("namespace"))
+    except ValueError as exc:
+        raise RuntimeError(f"pt_control.launch.py: {exc}") from None
+    files = [params, overrides]
+    nodes: dict = {}
+    chains = robot["chains"]
+    names = [""] if chains.single else chains.names
+    for joint in names:   # /<joint>/controller, or /controller for the one joint
+        ns = "/".join(p for p in (arg("namespace").strip("/"), joint) if p)
+        nodes[f"{joint}/controller".lstrip("/")] = Node(
+            package="pt_controller", executable="controller_node", name="controller",
+            exec_name=f"controller_{joint}".rstrip("_"), parameters=files,
+            **(common | {"namespace": "/" + ns if ns else ""}))
+    for pkg, exe, name in (("pt_ros2_control_bridge", "bridge_node", "ros2_control_bridge"),
+                           ("pt_mujoco_sim", "mujoco_sim_node", "mujoco_sim")):
+        nodes[name] = Node(package=pkg, executable=exe, name=name, exec_name=exe,
+                           parameters=files, **common)
+    if _flag(context, "record"):
+        topics = [chains.topic(i, t) for i in range(len(names)) for t in ("state", "control")]
+        bag = arg("bag") or _dt.datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        nodes["record_node"] = Node(
+            package="pt_bag", executable="record_node", name="record_node",
+            exec_name="record_node", arguments=["--out", bag, "--topics", *topics],
+            parameters=[{k: v for k, v in overrides.items() if k != "lockstep"}
+                        | {"require_topics": topics}], **common)
+    order = list(nodes)
+    activate = (["record_node"] if "record_node" in nodes else []) + [
+        n for n in order if n != "record_node"]
+    return _managed(nodes, order, activate, common)
 
 
 def _robot_config(config: str, example: str) -> str:
