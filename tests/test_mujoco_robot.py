@@ -81,7 +81,8 @@ def _commands(box) -> np.ndarray:
 ARM_BOUND = 1e-10
 
 
-@pytest.mark.parametrize("start", ["rest", "motion"])
+# from rest: the demo's and the launch's runs (test_demo_arm_..., test_ros2_launch_mujoco_...)
+@pytest.mark.parametrize("start", ["motion"])
 def test_lockstep_arm_with_computed_torque_equals_the_offline_loop(ros, start):
     sim = {"autostart": False} | ({} if start == "rest" else {"qd0": [2.0, 2.0]})
     params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: sim})
@@ -135,11 +136,10 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     """``reference.setpoint`` of /joint2/controller changed during a lockstep episode (the
     parameter service, as ``ros2 param set``): joint2 goes to the new target in tp from the
     change, joint1 stays at its own, up to what joint2's new motion after joint1's tp
-    disturbs (the computed torque is held over each period; measured |e| at t = 5 s:
-    joint1 4.1e-8, joint2 6.6e-10, the change at t = 0.505 s).
+    disturbs (the computed torque is held over each period; measured |e| at t = 3 s:
+    joint1 6.1e-8, joint2 6.9e-10, the change at t = 0.505 s).
     """
-    params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: {"autostart": False,
-                                                                "duration": 5.0}})
+    params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: {"autostart": False}})
     states = {j: ros.collect(f"{j}/state") for j in ("joint1", "joint2")}
     status = ros.collect(f"/{SIM}/status")
     start_robot(ros, params)
@@ -157,11 +157,11 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     assert fut.result().results[0].successful
     changed_at = states["joint2"][-1].data[0]
     ros.spin_until(lambda: len(status) and status[-1].data[2] == 1.0, 90.0, "the episode")
-    ros.spin_until(lambda: states["joint2"][-1].data[0] == 5.0, 20.0, "the last sample")
+    ros.spin_until(lambda: states["joint2"][-1].data[0] == 3.0, 20.0, "the last sample")
     q1 = samples_by_time(states["joint1"])[1][-1, 0]
     q2 = samples_by_time(states["joint2"])[1][-1, 0]
     print(f"\nsetpoint of joint2 0.3 from t ~ {changed_at}: q = {q1}, {q2}")
-    assert changed_at < 3.0                                   # the new segment ends before 5 s
+    assert changed_at < 0.9                                   # the new segment ends before 3 s
     assert abs(q1 - 0.8) < 2e-7 and abs(q2 - 0.3) < 5e-9
 
 
@@ -272,3 +272,28 @@ def test_ros2_launch_mujoco_refuses_a_file_that_does_not_fit(cli, tmp_path):
     out = cli.output(p)
     assert "joints: must be the same for mujoco_sim and ros2_control_bridge" in out, out[-3000:]
     assert "process started" not in out
+
+
+# -- make demo EXAMPLE=arm ---------------------------------------------------------------------
+def _demo(ros, *args):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "pt_bringup.demo", *args], env=ros.env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_demo_arm_reaches_every_target_and_fails_on_a_joint_that_cannot(ros):
+    res = _demo(ros, "--example", "arm", "--out", str(ros.tmp / "ok"))
+    print(res.stdout[-1500:])
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert "joint1" in res.stdout and "joint2" in res.stdout and "MISSED" not in res.stdout
+    assert "equal to the offline loop: True" in res.stdout
+    assert (ros.tmp / "ok" / "joints.png").is_file()
+    # joint2 limited to 0.5 N m cannot even hold its link against gravity (about 1 N m)
+    weak = derived_params(ARM, ros.tmp / "weak.yaml", **{BRIDGE: {"joint.effort_limit":
+                                                                  [20.0, 0.5]}})
+    res = _demo(ros, "--params-file", str(weak), "--out", str(ros.tmp / "weak"))
+    print(res.stdout[-1500:] + res.stderr[-1500:])
+    assert res.returncode == 1, res.stdout[-3000:] + res.stderr[-3000:]
+    assert "joint2" in res.stdout and "MISSED" in res.stdout
+    assert "demo: failed:" in res.stderr and "divergence guard" in res.stderr

@@ -4,6 +4,7 @@
 
     python -m pt_bringup.demo --example 1        # make demo
     python -m pt_bringup.demo --example 2        # output feedback: plant, observer, controller
+    python -m pt_bringup.demo --example arm      # a MuJoCo arm, every joint (robot_demo)
 
 starts ``record_node``, ``controller_node`` (and ``observer_node`` for output
 feedback) and ``plant_node`` from the install tree, each in its own process on
@@ -36,7 +37,7 @@ from typing import Sequence
 
 import numpy as np
 
-from pt_bringup.examples import EXAMPLES, resolve_config
+from pt_bringup.examples import EXAMPLES, ROBOT_EXAMPLES, is_robot_file, resolve_config
 
 
 def _exe(pkg: str, exe: str) -> str:
@@ -285,7 +286,7 @@ def reference_failure(metrics: dict, realtime_samples: int | None = None,
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point (``make demo EXAMPLE=...``); 1 when a check fails (see the module)."""
     ap = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--example", default="1", choices=sorted(EXAMPLES))
+    ap.add_argument("--example", default="1", choices=sorted(EXAMPLES | ROBOT_EXAMPLES))
     ap.add_argument("--params-file", default=None, help="use this file instead of an example")
     ap.add_argument("--out", default=None, help="run directory (default runs/<time>-<name>)")
     ap.add_argument("--realtime", action="store_true", help="real-time mode instead of lockstep")
@@ -293,11 +294,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--min-matched", type=float, default=MIN_MATCHED_SHARE,
                     help="real time: share of samples that must have a control of their own "
                          "(default %(default)s)")
+    ap.add_argument("--tolerance", type=float, default=None,
+                    help="a MuJoCo robot: the bound on each joint's |e(tp)| (default 1e-8)")
+    ap.add_argument("--figure", default=None, help="a MuJoCo robot: also write the joints' "
+                                                   "figure to this path")
     args = ap.parse_args(argv)
     from pt_core.config import ClosedLoopConfig
     from pt_core.metrics import segment_verdicts
     try:
         params = resolve_config("" if args.params_file else args.example, args.params_file or "")
+        if is_robot_file(params):
+            from pt_bringup import robot_demo
+            stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+            out = Path(args.out or Path("runs") / f"{stamp}-{params.stem}").resolve()
+            return robot_demo.main(params, out, args.tolerance or robot_demo.TOLERANCE,
+                                   args.timeout, Path(args.figure) if args.figure else None)
         cfg = ClosedLoopConfig.from_file(str(params))
     except ValueError as exc:
         print(f"demo: bad parameter file: {exc}", file=sys.stderr)

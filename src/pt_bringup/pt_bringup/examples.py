@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["EXAMPLES", "config_dir", "resolve_config"]
+__all__ = ["EXAMPLES", "ROBOT_EXAMPLES", "config_dir", "resolve_config", "is_robot_file"]
 
 EXAMPLES = {
     "1": "example1_ntv",
@@ -22,6 +22,8 @@ EXAMPLES = {
     "4": "example4_setpoints",
     "5": "example5_tracking",
 }
+#: The MuJoCo robots of the demo (``make demo EXAMPLE=arm``: pt_bringup.robot_demo).
+ROBOT_EXAMPLES = {"arm": "robot_arm_mujoco"}
 
 
 def config_dir() -> Path:
@@ -49,9 +51,10 @@ def resolve_config(example: str = "", config: str = "") -> Path:
         raise ValueError("give exactly one of example:=NAME or config:=FILE "
                          f"(examples: {', '.join(EXAMPLES)})")
     if example:
-        if example not in EXAMPLES:
-            raise ValueError(f"unknown example {example!r}; one of: {', '.join(EXAMPLES)}")
-        path = config_dir() / f"{EXAMPLES[example]}.yaml"
+        names = EXAMPLES | ROBOT_EXAMPLES
+        if example not in names:
+            raise ValueError(f"unknown example {example!r}; one of: {', '.join(names)}")
+        path = config_dir() / f"{names[example]}.yaml"
     else:
         path = Path(config).expanduser()
         if not path.is_absolute() and not path.exists():
@@ -60,3 +63,11 @@ def resolve_config(example: str = "", config: str = "") -> Path:
     if not path.is_file():
         raise ValueError(f"parameter file {path} does not exist")
     return path.resolve()
+
+
+def is_robot_file(path: Path) -> bool:
+    """Whether a parameter file configures a MuJoCo robot (it has a ``mujoco_sim`` section)."""
+    import yaml
+    doc = yaml.safe_load(Path(path).read_text()) or {}
+    return isinstance(doc, dict) and any(str(k).rstrip("/").split("/")[-1] == "mujoco_sim"
+                                         for k in doc)

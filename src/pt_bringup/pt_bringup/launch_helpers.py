@@ -16,8 +16,9 @@ default :data:`ROBOT_CONFIG`, checked by :func:`pt_core.joint.check_robot_loop`;
 ``example`` is not used; ``robot:=mujoco``: a MuJoCo robot, ``mujoco_sim`` <->
 ``ros2_control_bridge`` <-> one controller per joint of ``controlled_joints``
 (``<joint>/controller``), parameters from ``config`` or ``model`` (:data:`MUJOCO_CONFIGS`),
-checked by :func:`pt_core.robot.load_robot_file`), ``composed`` (plant, observer and controller in one process,
-:mod:`pt_bringup.composed`; the lifecycle manager brings them up the same way).
+checked by :func:`pt_core.robot.load_robot_file`), ``composed`` (plant, observer and
+controller in one process, :mod:`pt_bringup.composed`; the lifecycle manager brings them up
+the same way).
 
 The parameter file is checked with pt_core before any node starts: a missing file, an
 unknown example or a value that breaks a rule ends the launch at once with exit code 1,

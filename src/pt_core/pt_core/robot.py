@@ -280,7 +280,7 @@ class CommandLimits:
                 self.clamped[j] += 1
                 if self._since[i] is None:
                     self._since[i] = t
-                if 0.0 < self.saturated_time < t - self._since[i]:
+                if 0.0 < self.saturated_time < t - self._since[i] - 1e-9:
                     return self._trip(f"{j}: command at its limit {lim:g} for "
                                       f"{t - self._since[i]:.6g} s > "
                                       f"divergence.saturated_time {self.saturated_time:g} s "
