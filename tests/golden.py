@@ -35,6 +35,7 @@ class Golden:
     uses_observer: bool
     changes: tuple = ()    #: (section, {param: value}) changes to ``base``
     about: str = ""
+    robot: bool = False    #: a MuJoCo robot file (pt_core.robot), not a plant loop
 
     @property
     def bag(self) -> Path:
@@ -63,6 +64,18 @@ GOLDEN = {
         "golden_example3_smc_tp2", "example3_smc_tp2", ("state", "control"), 10, False,
         about="Example 3 (Theorem 3, tp = 2, persistent disturbance F) recorded in full at "
               "1 kHz for 8 s, then every 10th sample of state and control kept"),
+}
+
+
+#: The golden bag of a MuJoCo robot (tests/test_mujoco_robot.py replays it).
+ROBOT_GOLDEN = {
+    "arm": Golden(
+        "golden_robot_arm_mujoco", "robot_arm_mujoco",
+        ("joint1/state", "joint1/control", "joint2/state", "joint2/control"), 2, False,
+        robot=True,
+        about="the two-link MuJoCo arm with computed torque, both joints to their setpoints "
+              "in tp = 2 s, lockstep at 200 Hz for 3 s; every 2nd sample of each joint's "
+              "state and control kept (the laws are memoryless within a segment)"),
 }
 
 

@@ -229,6 +229,24 @@ def derived_params(base: Path, out: Path, **sections: dict) -> Path:
     return out
 
 
+def start_robot(env: RosTestEnv, params: Path, sim_args: tuple[str, ...] = ()) -> dict:
+    """Start a MuJoCo robot file's nodes: one controller per joint (``-r __ns:=/<joint>``),
+    or ``/controller`` for the single joint, the bridge, the simulator (``sim_args``);
+    returns the loaded file (:func:`pt_core.robot.load_robot_file`).
+    """
+    from pt_core.robot import load_robot_file
+    robot = load_robot_file(str(params))
+    chains = robot["chains"]
+    for name in ([] if chains.single else chains.names):
+        env.start("pt_controller", "controller_node", params, ("-r", f"__ns:=/{name}"),
+                  name=f"controller_{name}")
+    if chains.single:
+        env.start("pt_controller", "controller_node", params)
+    env.start("pt_ros2_control_bridge", "bridge_node", params)
+    env.start("pt_mujoco_sim", "mujoco_sim_node", params, sim_args)
+    return robot
+
+
 def start_process(env: RosTestEnv, cmd: list, name: str) -> subprocess.Popen:
     """Start any command (e.g. ``record_node --out BAG``, ``pt-replay BAG ...``) like
     :meth:`RosTestEnv.start`: in ``env``'s domain, its own process group, output to

@@ -28,24 +28,11 @@ from sensor_msgs.msg import JointState
 from pt_core.joint import BRIDGE
 from pt_core.robot import SIM, load_robot_file
 from pt_mujoco_sim.episode import run_lockstep
-from ros_harness import CONFIG, alive, derived_params, samples_by_time, wait_diagnostics
+from ros_harness import (CONFIG, alive, derived_params, samples_by_time, start_robot,
+                         wait_diagnostics)
 
 ARM = CONFIG / "robot_arm_mujoco.yaml"
 PENDULUM = CONFIG / "robot_pendulum_mujoco.yaml"
-
-
-def start_robot(ros, params):
-    """Start simulator, bridge and one controller per joint of ``params``; the loaded file."""
-    robot = load_robot_file(str(params))
-    chains = robot["chains"]
-    for name in ([] if chains.single else chains.names):
-        ros.start("pt_controller", "controller_node", params, ("-r", f"__ns:=/{name}"),
-                  name=f"controller_{name}")
-    if chains.single:
-        ros.start("pt_controller", "controller_node", params)
-    ros.start("pt_ros2_control_bridge", "bridge_node", params)
-    ros.start("pt_mujoco_sim", "mujoco_sim_node", params)
-    return robot
 
 
 def state_topics(robot) -> list[str]:
@@ -297,3 +284,55 @@ def test_demo_arm_reaches_every_target_and_fails_on_a_joint_that_cannot(ros):
     assert res.returncode == 1, res.stdout[-3000:] + res.stderr[-3000:]
     assert "joint2" in res.stdout and "MISSED" in res.stdout
     assert "demo: failed:" in res.stderr and "divergence guard" in res.stderr
+
+
+# -- the golden bag of the lockstep arm (tests/data, tools/make_golden_bags.py --example arm) --
+def test_golden_arm_bag_is_the_offline_loop():
+    """Every kept sample of the golden bag equals a fresh offline run of its own file (the
+    recording was checked in full when it was made; this checks MuJoCo and the laws still
+    give the same numbers: measured identical).
+    """
+    from golden import ROBOT_GOLDEN, assert_samples_equal, samples_of_bag
+    g = ROBOT_GOLDEN["arm"]
+    ep = run_lockstep(load_robot_file(str(g.params)))
+    for i, name in enumerate(ep.chains):
+        j = ep.names.index(name)
+        for topic, values in ((f"{name}/state", np.column_stack([ep.q[:, j], ep.qd[:, j]])),
+                              (f"{name}/control", ep.u[:, i:i + 1])):
+            t, v, labels = samples_of_bag(g.bag, topic)
+            assert t.size == 301
+            keep = np.isin(ep.t, t)
+            assert_samples_equal(t, v, ep.t[keep], values[keep], rtol=1e-12, what=topic,
+                                 labels=labels)
+
+
+def test_golden_arm_bag_replayed_into_fresh_controllers(ros):
+    """The recorded state of each joint, sample by sample, into a fresh /jointN/controller:
+    each control equals the recorded one (1e-12 relative; measured identical).
+    """
+    from golden import ROBOT_GOLDEN, assert_samples_equal, samples_of_bag
+    from pt_bag.bag_io import iter_raw
+    from pt_ros_common.qos import DATA_QOS
+    from std_msgs.msg import Float64MultiArray
+    g = ROBOT_GOLDEN["arm"]
+    joints = ("joint1", "joint2")
+    controls = {j: ros.collect(f"/{j}/control") for j in joints}
+    for j in joints:
+        ros.start("pt_controller", "controller_node", g.params, ("-r", f"__ns:=/{j}"),
+                  name=f"controller_{j}")
+    pubs = {j: ros.node.create_publisher(Float64MultiArray, f"/{j}/state", DATA_QOS)
+            for j in joints}
+    ros.wait_matched([b.sub for b in controls.values()])
+    ros.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 30.0,
+                   "the controllers to subscribe to their states")
+    raw = {j: [data for _, _, data in iter_raw(g.bag, [f"{j}/state"])] for j in joints}
+    for k in range(len(raw["joint1"])):
+        for j in joints:
+            pubs[j].publish(raw[j][k])
+        ros.spin_until(lambda: all(len(controls[j]) > k for j in joints), 10.0,
+                       f"the controls of sample {k}")
+    for j in joints:
+        rec_t, rec_u, labels = samples_of_bag(g.bag, f"{j}/control")
+        t, u = samples_by_time(controls[j])
+        assert_samples_equal(rec_t, rec_u, t, u, rtol=1e-12, what=f"{j}/control",
+                             labels=labels)

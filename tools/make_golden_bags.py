@@ -4,12 +4,15 @@
 Run it when a change in behaviour is intended (a law, the observer, the plant's
 integration, the wire format), then review and commit the new ``tests/data/``::
 
-    tools/with_env.sh .venv python tools/make_golden_bags.py            # all three
+    tools/with_env.sh .venv python tools/make_golden_bags.py            # all four
     tools/with_env.sh .venv python tools/make_golden_bags.py --example 2
+    tools/with_env.sh .venv python tools/make_golden_bags.py --example arm   # the MuJoCo arm
     tools/with_env.sh .venv python tools/make_golden_bags.py decimate SRC DST --every 10 \\
         [--topics state control]                                        # the decimation step
 
-For each example of ``tests/golden.py`` (``GOLDEN``) it
+For each example of ``tests/golden.py`` (``GOLDEN``, and ``ROBOT_GOLDEN``: the MuJoCo arm,
+whose nodes are simulator, bridge and a controller per joint, checked against
+``pt_mujoco_sim.episode.run_lockstep`` instead of ``simulate_sampled``) it
 
 1. writes the golden parameter file ``tests/data/<name>.yaml``: the example's file of
    ``src/pt_bringup/config`` (verbatim, Examples 1 and 3) or a derived one (Example 2 at
@@ -46,7 +49,8 @@ from typing import Sequence
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO / "tests")]
 
-from golden import DATA, GOLDEN, Golden, assert_samples_equal, samples_of_bag  # noqa: E402
+from golden import (DATA, GOLDEN, ROBOT_GOLDEN, Golden, assert_samples_equal,  # noqa: E402
+                    samples_of_bag)
 
 CONFIG = REPO / "src" / "pt_bringup" / "config"
 
@@ -148,13 +152,17 @@ def record(g: Golden, params: Path, raw: Path, work: Path, timeout: float = 600.
     work.mkdir(parents=True, exist_ok=True)
     env = RosTestEnv(work)
     try:
-        status = env.collect("/plant/status")
+        status = env.collect("/mujoco_sim/status" if g.robot else "/plant/status")
         rec = start_process(env, [executable("pt_bag", "record_node"), "--out", raw,
                                   "--topics", *g.topics], "record_node")
-        env.start("pt_controller", "controller_node", params)
-        if g.uses_observer:
-            env.start("pt_observer", "observer_node", params)
-        env.start("pt_plant_sim", "plant_node", params, ("-p", "autostart:=false"))
+        if g.robot:
+            from ros_harness import start_robot
+            start_robot(env, params, ("-p", "autostart:=false"))
+        else:
+            env.start("pt_controller", "controller_node", params)
+            if g.uses_observer:
+                env.start("pt_observer", "observer_node", params)
+            env.start("pt_plant_sim", "plant_node", params, ("-p", "autostart:=false"))
 
         def recorder_ready() -> bool:
             return all(any(i.node_name == "record_node"
@@ -166,7 +174,7 @@ def record(g: Golden, params: Path, raw: Path, work: Path, timeout: float = 600.
         end = time.monotonic() + 1.0   # let the recorder's readers match every writer
         while time.monotonic() < end:
             env.executor.spin_once(timeout_sec=0.05)
-        env.call_trigger("/plant/reset")
+        env.call_trigger("/mujoco_sim/reset" if g.robot else "/plant/reset")
         t0 = time.monotonic()
         env.spin_until(lambda: bool(status) and status[-1].data[2] == 1.0, timeout,
                        f"the {g.base} episode to finish")
@@ -183,22 +191,42 @@ def record(g: Golden, params: Path, raw: Path, work: Path, timeout: float = 600.
         env.close()
 
 
-def check_recording(g: Golden, params: Path, raw: Path) -> None:
-    """Every sample recorded, and equal to pt_core's simulate_sampled of ``params``."""
+def expected_samples(g: Golden, params: Path):
+    """``(t, {topic: values})`` of the run a golden bag must hold: pt_core's simulate_sampled
+    of ``params``, or for a robot pt_mujoco_sim's offline lockstep loop.
+    """
     import numpy as np
+    if g.robot:
+        from pt_core.robot import load_robot_file
+        from pt_mujoco_sim.episode import run_lockstep
+        ep = run_lockstep(load_robot_file(str(params)))
+        out = {}
+        for i, name in enumerate(ep.chains):
+            j = ep.names.index(name)
+            out[f"{name}/state"] = np.column_stack([ep.q[:, j], ep.qd[:, j]])
+            out[f"{name}/control"] = ep.u[:, i:i + 1]
+        return ep.t, out
     from pt_core.config import ClosedLoopConfig
     from pt_core.simulate import simulate_sampled
-
     ref = simulate_sampled(ClosedLoopConfig.from_file(str(params)))
-    expected = {"state": ref.x, "output": ref.y[:, None], "control": ref.u[:, None],
-                "state_estimate": ref.xhat}
+    return ref.t, {"state": ref.x, "output": ref.y[:, None], "control": ref.u[:, None],
+                   "state_estimate": ref.xhat}
+
+
+def check_recording(g: Golden, params: Path, raw: Path) -> None:
+    """Every sample recorded, and equal to pt_core's simulate_sampled of ``params`` (a robot:
+    the offline lockstep loop, :func:`expected_samples`).
+    """
+    import numpy as np
+
+    ref_t, expected = expected_samples(g, params)
     for topic in g.topics:
         t, v, labels = samples_of_bag(raw, topic)
-        if not np.array_equal(t, ref.t):
-            lost = np.setdiff1d(ref.t, t)
+        if not np.array_equal(t, ref_t):
+            lost = np.setdiff1d(ref_t, t)
             raise RuntimeError(f"{topic}: {lost.size} samples not recorded "
                                f"(first t = {lost[:5].tolist()})")
-        assert_samples_equal(ref.t, expected[topic], t, v, what=f"recorded {topic} vs pt_core",
+        assert_samples_equal(ref_t, expected[topic], t, v, what=f"recorded {topic} vs pt_core",
                              labels=labels)
 
 
@@ -223,8 +251,8 @@ def make(g: Golden, keep_raw: Path | None = None, attempts: int = 3) -> None:
                     keep_raw.mkdir(parents=True, exist_ok=True)
                     shutil.copytree(raw, keep_raw / f"{g.name}.failed{attempt}")
                 shutil.rmtree(raw)
-        print(f"{g.name}: recording complete and equal to pt_core's simulate_sampled",
-              flush=True)
+        reference = "the offline lockstep loop" if g.robot else "pt_core's simulate_sampled"
+        print(f"{g.name}: recording complete and equal to {reference}", flush=True)
         new = work / "golden" / g.name  # the mcap file is named after the bag directory
         new.parent.mkdir()
         counts = decimate(raw, new, g.every, g.topics, custom_data={
@@ -252,7 +280,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                                  description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     gen = sub.add_parser("generate", help="record and write tests/data/ (the default)")
-    gen.add_argument("--example", nargs="+", choices=sorted(GOLDEN), default=sorted(GOLDEN))
+    gen.add_argument("--example", nargs="+", choices=sorted(GOLDEN | ROBOT_GOLDEN),
+                     default=sorted(GOLDEN | ROBOT_GOLDEN))
     gen.add_argument("--keep-raw", type=Path, default=None,
                      help="also keep the full recordings in this directory")
     gen.add_argument("--attempts", type=int, default=3,
@@ -269,7 +298,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"decimate: {args.dst}: {counts}")
         else:
             for key in args.example:
-                make(GOLDEN[key], args.keep_raw, args.attempts)
+                make((GOLDEN | ROBOT_GOLDEN)[key], args.keep_raw, args.attempts)
     except (RuntimeError, ValueError, AssertionError) as exc:
         print(f"make_golden_bags: error: {exc}", file=sys.stderr)
         return 1
