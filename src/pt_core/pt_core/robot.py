@@ -385,4 +385,7 @@ def check_mujoco_loop(robot: Mapping[str, Any]) -> None:
                                  f"got {c[key]!r} and {bridge[key]!r}")
         if c["feedback"] != "state":
             raise ValueError(f"{who}.feedback: must be state with the ros2_control bridge")
-        build_controller(c)
+        try:
+            build_controller(c)
+        except ValueError as exc:
+            raise ValueError(f"{who}: {exc}") from None
