@@ -8,7 +8,8 @@ ratios measured in the same run (see docs/BENCHMARKS.md, which also says how
 long each command takes).  The table has one row per headline figure: its
 value, the reference measured in the same run, their ratio, and the target of
 issue 6 where there is one.  The JSON object holds every figure of the three
-scripts (``laws``, ``loop``, ``realtime``: bench_realtime.py, issue 12) and the same rows
+scripts (``laws``, ``loop``, ``realtime``: bench_realtime.py, issue 12; ``robot``:
+bench_robot.py, the MuJoCo arm) and the same rows
 (``summary``).
 """
 
@@ -117,7 +118,7 @@ def summary_rows(result: dict) -> list[dict]:
         rec = loop[key]
         rows.append(_row(f"{key} lost", rec["lost"], "messages", target="0",
                          met=rec["lost"] == 0))
-    rows += realtime_rows(result)
+    rows += realtime_rows(result) + robot_rows(result)
     bare = loop["bare_rclpy_node_rss_mb"]
     for node in ("plant", "controller", "observer"):
         rss = loop["lockstep_ex2_events"][f"rss_mb_{node}"]
@@ -190,6 +191,26 @@ def realtime_rows(result: dict) -> list[dict]:
     return rows
 
 
+def robot_rows(result: dict) -> list[dict]:
+    """Issue 18's rows: the lockstep MuJoCo arm against the canonical plant (one run of
+    ``bench_robot.py``), and its |e(tp)| per joint in real time at 200 Hz.
+    """
+    robot = result.get("robot")
+    if not robot:
+        return []
+    arm, ex1 = robot["lockstep_arm_events"], robot["lockstep_ex1_events"]
+    rows = [_row("lockstep MuJoCo arm (2 joints, computed torque), events",
+                 arm["steps_per_s"], "steps/s", "lockstep Example 1, events (same run)",
+                 ex1["steps_per_s"])]
+    rt = robot.get("realtime_arm_200hz", {})
+    for joint in ("joint1", "joint2"):
+        v = rt.get(f"abs_e_at_tp_{joint}")
+        if v is not None:
+            rows.append(_row(f"realtime MuJoCo arm 200 Hz |e(tp)| {joint}", v, "rad",
+                             target="<= 1e-4", met=v <= 1e-4))
+    return rows
+
+
 def _fmt(v) -> str:
     if v is None:
         return ""
@@ -216,7 +237,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
     result = {"laws": _run("bench_laws.py", a.quick), "loop": _run("bench_loop.py", a.quick),
-              "realtime": _run("bench_realtime.py", a.quick)}
+              "realtime": _run("bench_realtime.py", a.quick),
+              "robot": _run("bench_robot.py", a.quick)}
     result["summary"] = summary_rows(result)
     if a.json:
         print(json.dumps(result, indent=2))
