@@ -28,8 +28,12 @@ def test_linearised_pendulum_from_motion_is_stopped_by_the_guard():
     command sits at the 10 N m limit until the guard stops the robot (lockstep).
     """
     robot = load_robot_file(str(CONFIG / "robot_pendulum_mujoco.yaml"))
+    robot["sim"]["lockstep"] = True
+    rest = run_lockstep(robot)            # from rest the linear model is close enough
+    assert rest.tripped is None and abs(rest.q[600, 0]) < 1e-7      # t = tp; measured 1.05e-8
+    assert np.max(np.abs(rest.command)) < 4.2                        # measured 4.07 N m
     robot = copy.deepcopy(robot)
-    robot["sim"].update(lockstep=True, qd0=[2.0])
+    robot["sim"]["qd0"] = [2.0]
     ep = run_lockstep(robot)
     assert ep.tripped is not None and "joint1" in ep.tripped and "saturated" in ep.tripped
     assert np.max(np.abs(ep.command)) == 10.0
