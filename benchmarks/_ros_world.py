@@ -144,9 +144,10 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
-def plant_diagnostics(w: World) -> list:
+def plant_diagnostics(w: World, node: str = "/plant") -> list:
     """Subscribe to /diagnostics; the returned list fills with (stamp_s, {key: value}) of
-    the plant.  At 1 Hz this costs the loop nothing, unlike a per-step subscription.
+    the plant (or of the node whose name ends with ``node``).  At 1 Hz this costs the loop
+    nothing, unlike a per-step subscription.
     """
     from diagnostic_msgs.msg import DiagnosticArray
     got: list = []
@@ -154,11 +155,31 @@ def plant_diagnostics(w: World) -> list:
     def on_diag(msg: DiagnosticArray) -> None:
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         for st in msg.status:
-            if st.name.endswith("/plant"):
+            if st.name.endswith(node):
                 got.append((stamp, {kv.key: kv.value for kv in st.values}))
 
     w.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
     return got
+
+
+def lockstep_rate(w: World, diag: list, nodes: dict, seconds: float) -> dict:
+    """Steps per second of a running lockstep loop over ``seconds``, from its simulator's
+    ``k`` in two of its 1 Hz ``/diagnostics`` reports (``diag``: :func:`plant_diagnostics`),
+    and the CPU (cores) of each process of ``nodes`` ({name: Popen}) meanwhile.
+    """
+    n0 = len(diag)
+    w.spin_for(10.0, lambda: len(diag) > n0)
+    cpu0 = {n: cpu_s(p.pid) for n, p in nodes.items()}
+    c0 = time.monotonic()
+    (s0, d0) = diag[-1]
+    w.spin_for(seconds)
+    n1 = len(diag)
+    w.spin_for(10.0, lambda: len(diag) > n1)
+    (s1, d1) = diag[-1]
+    el = time.monotonic() - c0
+    res = {"steps_per_s": (int(d1["k"]) - int(d0["k"])) / (s1 - s0)}
+    res.update({f"cpu_{n}": (cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
+    return res
 
 
 def report(out: dict, as_json: bool) -> None:

@@ -29,8 +29,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from _ros_world import (ROOT, World, cpu_s, exe, own_domain_env, plant_diagnostics, report,
-                        rss_mb, write_params)
+from _ros_world import (ROOT, World, cpu_s, exe, lockstep_rate, own_domain_env,
+                        plant_diagnostics, report, rss_mb, write_params)
 from bench_soak import soak
 
 
@@ -78,18 +78,7 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
             fut = cli.call_async(Trigger.Request())
             w.spin_for(30.0, fut.done)
             w.spin_for(2.0)  # warm-up
-            n0 = len(diag)
-            w.spin_for(10.0, lambda: len(diag) > n0)
-            cpu0 = {n: cpu_s(p.pid) for n, p in nodes.items()}
-            c0 = time.monotonic()
-            (s0, d0) = diag[-1]
-            w.spin_for(seconds)
-            n1 = len(diag)
-            w.spin_for(10.0, lambda: len(diag) > n1)
-            (s1, d1) = diag[-1]
-            el = time.monotonic() - c0
-            res = {"steps_per_s": (int(d1["k"]) - int(d0["k"])) / (s1 - s0)}
-            res.update({f"cpu_{n}": (cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
+            res = lockstep_rate(w, diag, nodes, seconds)
             res.update({f"rss_mb_{n}": rss_mb(p.pid) for n, p in nodes.items()})
             return res
         finally:

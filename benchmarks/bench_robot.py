@@ -22,23 +22,8 @@ from pathlib import Path
 
 import yaml
 
-from _ros_world import CONFIG, World, cpu_s, exe, report
+from _ros_world import CONFIG, World, exe, lockstep_rate, plant_diagnostics, report
 from bench_loop import lockstep
-
-
-def sim_diagnostics(w: World) -> list:
-    """(stamp_s, {key: value}) of the simulator's /diagnostics, as they come."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    got: list = []
-
-    def on_diag(msg: DiagnosticArray) -> None:
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        for st in msg.status:
-            if st.name.endswith("/mujoco_sim"):
-                got.append((stamp, {kv.key: kv.value for kv in st.values}))
-
-    w.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
-    return got
 
 
 def _arm_file(tmp: Path, **sim) -> Path:
@@ -107,22 +92,10 @@ def lockstep_arm(seconds: float) -> dict:
         w = World(tmp)
         try:
             nodes = _start_arm(w, _arm_file(tmp, duration=1e6))
-            diag = sim_diagnostics(w)
+            diag = plant_diagnostics(w, "/mujoco_sim")
             _reset(w)
             w.spin_for(2.0)   # warm-up
-            n0 = len(diag)
-            w.spin_for(10.0, lambda: len(diag) > n0)
-            cpu0 = {n: cpu_s(p.pid) for n, p in nodes.items()}
-            c0 = time.monotonic()
-            s0, d0 = diag[-1]
-            w.spin_for(seconds)
-            n1 = len(diag)
-            w.spin_for(10.0, lambda: len(diag) > n1)
-            s1, d1 = diag[-1]
-            el = time.monotonic() - c0
-            res = {"steps_per_s": (int(d1["k"]) - int(d0["k"])) / (s1 - s0)}
-            res.update({f"cpu_{n}": (cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
-            return res
+            return lockstep_rate(w, diag, nodes, seconds)
         finally:
             w.close()
 

@@ -26,6 +26,7 @@ graph on the domain).  Exit code 2 for a bad parameter file.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as _dt
 import os
 import signal
@@ -112,17 +113,16 @@ def intrusions(msgs) -> list[str]:
     return sorted(found)
 
 
-def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
-               timeout: float) -> Path:
+@contextlib.contextmanager
+def ros_graph(out: Path, name: str = "demo"):
+    """A ROS domain reserved for the run (localhost discovery), the node processes' logs in
+    ``out``, a probe node: yields ``(procs, node, executor)``; at the end every started
+    process is stopped and the domain released.
+    """
     import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import SingleThreadedExecutor
-    from std_msgs.msg import Float64MultiArray
-    from std_srvs.srv import Trigger
 
-    from pt_bringup.lifecycle_manager import Refused, bring_up
     from pt_ros_common.domain import reserve_domain
-    from pt_ros_common.qos import STATUS_QOS
 
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -133,82 +133,99 @@ def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
     env["ROS_DOMAIN_ID"] = str(reservation.domain)
     env["ROS_HOME"] = str(out / "ros_home")
     env["PYTHONUNBUFFERED"] = "1"
-    domain = int(env["ROS_DOMAIN_ID"])
-    mode = ["-p", "lockstep:=false"] if realtime else []
-    bag = out / "bag"
     procs = _Processes(out, env)
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node("demo", context=ctx)
+    rclpy.init(context=ctx, domain_id=reservation.domain)
+    node = rclpy.create_node(name, context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
-    status: list = []
-    diagnostics: list = []
-    node.create_subscription(Float64MultiArray, "/plant/status", status.append, 100)
-    node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, STATUS_QOS)
-    recorded = ["/state", "/control"] + (["/state_estimate"] if uses_observer else [])
     try:
-        print(f"demo: ROS_DOMAIN_ID={domain}, localhost discovery, logs in {out}")
-        procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag),
-                                    "--ros-args", "-p", "managed:=true",
-                                    "-p", f"require_topics:=[{','.join(recorded)}]"])
-        ros = ["--ros-args", "--params-file", str(params), *mode]
-        procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
-        if uses_observer:
-            procs.start("observer", [_exe("pt_observer", "observer_node"), *ros])
-        procs.start("plant", [_exe("pt_plant_sim", "plant_node"), *ros,
-                              "-p", "autostart:=false", "-p", "wait_for_node:=/record_node"])
-        _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in recorded),
-              60.0, "the nodes to publish their topics", procs)
-        try:   # the recorder's activation returns once it is matched with every publisher
-            bring_up(node, executor, ["record_node"], ["record_node"], 60.0)
-        except Refused as exc:
-            raise RuntimeError(f"the recorder did not start: {exc}") from None
-        cli = node.create_client(Trigger, "/plant/reset")
-        _wait(node, executor, cli.service_is_ready, 30.0, "/plant/reset", procs)
-        fut = cli.call_async(Trigger.Request())
-        _wait(node, executor, fut.done, 30.0, "the plant to start", procs)
-        t0 = time.monotonic()
-        _wait(node, executor, lambda: (bool(status) and status[-1].data[2] == 1.0)
-              or bool(intrusions(diagnostics)), timeout, "the episode to finish", procs)
-        bad = intrusions(diagnostics)
-        if bad:   # a held loop would never finish: say why at once
-            raise RuntimeError(f"another publisher or node joined this run's graph: {bad}")
-        elapsed = time.monotonic() - t0
-        steps = int(status[-1].data[1])
-        print(f"demo: episode of {steps} samples in {elapsed:.1f} s wall "
-              f"({steps / max(elapsed, 1e-9):.0f} samples/s)")
-        need = {"/state": steps + 1} if realtime else {t: steps + 1 for t in recorded}
-
-        def have() -> dict:
-            rec = _statuses(diagnostics).get("/record_node", {})
-            return {t: int(rec.get(f"recorded.{t}", "0")) for t in need}
-
-        # a slow recorder (a loaded machine) is waited for as long as it makes progress; a
-        # recorder that stops short of the episode lost samples, and the run fails
-        def complete() -> bool:
-            return all(h >= need[t] for t, h in have().items())
-
-        last, since = have(), time.monotonic()
-        while not complete() and time.monotonic() - since < RECORDER_STALL_S:
-            procs.check()
-            executor.spin_once(timeout_sec=0.05)
-            if have() != last:
-                last, since = have(), time.monotonic()
-        if not complete():
-            raise RuntimeError(f"the recorder has {have()} messages, the episode published "
-                               f"{need}: it lost samples (no progress for "
-                               f"{RECORDER_STALL_S:.0f} s)")
-        bad = intrusions(diagnostics)
-        if bad:
-            raise RuntimeError(f"another publisher or node joined this run's graph: {bad}")
-        procs.stop(procs.procs[0], timeout=90.0)  # it writes what it still has queued
+        print(f"demo: ROS_DOMAIN_ID={reservation.domain}, localhost discovery, logs in {out}")
+        yield procs, node, executor
     finally:
         procs.stop_all()
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
         reservation.release()
+
+
+def _run_nodes(params: Path, out: Path, uses_observer: bool, realtime: bool,
+               timeout: float) -> Path:
+    with ros_graph(out) as (procs, node, executor):
+        return _episode(procs, node, executor, params, out, uses_observer, realtime, timeout)
+
+
+def _episode(procs: _Processes, node, executor, params: Path, out: Path, uses_observer: bool,
+             realtime: bool, timeout: float) -> Path:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from std_msgs.msg import Float64MultiArray
+    from std_srvs.srv import Trigger
+
+    from pt_bringup.lifecycle_manager import Refused, bring_up
+    from pt_ros_common.qos import STATUS_QOS
+
+    mode = ["-p", "lockstep:=false"] if realtime else []
+    bag = out / "bag"
+    status: list = []
+    diagnostics: list = []
+    node.create_subscription(Float64MultiArray, "/plant/status", status.append, 100)
+    node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, STATUS_QOS)
+    recorded = ["/state", "/control"] + (["/state_estimate"] if uses_observer else [])
+    procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag),
+                                "--ros-args", "-p", "managed:=true",
+                                "-p", f"require_topics:=[{','.join(recorded)}]"])
+    ros = ["--ros-args", "--params-file", str(params), *mode]
+    procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
+    if uses_observer:
+        procs.start("observer", [_exe("pt_observer", "observer_node"), *ros])
+    procs.start("plant", [_exe("pt_plant_sim", "plant_node"), *ros,
+                          "-p", "autostart:=false", "-p", "wait_for_node:=/record_node"])
+    _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in recorded),
+          60.0, "the nodes to publish their topics", procs)
+    try:   # the recorder's activation returns once it is matched with every publisher
+        bring_up(node, executor, ["record_node"], ["record_node"], 60.0)
+    except Refused as exc:
+        raise RuntimeError(f"the recorder did not start: {exc}") from None
+    cli = node.create_client(Trigger, "/plant/reset")
+    _wait(node, executor, cli.service_is_ready, 30.0, "/plant/reset", procs)
+    fut = cli.call_async(Trigger.Request())
+    _wait(node, executor, fut.done, 30.0, "the plant to start", procs)
+    t0 = time.monotonic()
+    _wait(node, executor, lambda: (bool(status) and status[-1].data[2] == 1.0)
+          or bool(intrusions(diagnostics)), timeout, "the episode to finish", procs)
+    bad = intrusions(diagnostics)
+    if bad:   # a held loop would never finish: say why at once
+        raise RuntimeError(f"another publisher or node joined this run's graph: {bad}")
+    elapsed = time.monotonic() - t0
+    steps = int(status[-1].data[1])
+    print(f"demo: episode of {steps} samples in {elapsed:.1f} s wall "
+          f"({steps / max(elapsed, 1e-9):.0f} samples/s)")
+    need = {"/state": steps + 1} if realtime else {t: steps + 1 for t in recorded}
+
+    def have() -> dict:
+        rec = _statuses(diagnostics).get("/record_node", {})
+        return {t: int(rec.get(f"recorded.{t}", "0")) for t in need}
+
+    # a slow recorder (a loaded machine) is waited for as long as it makes progress; a
+    # recorder that stops short of the episode lost samples, and the run fails
+    def complete() -> bool:
+        return all(h >= need[t] for t, h in have().items())
+
+    last, since = have(), time.monotonic()
+    while not complete() and time.monotonic() - since < RECORDER_STALL_S:
+        procs.check()
+        executor.spin_once(timeout_sec=0.05)
+        if have() != last:
+            last, since = have(), time.monotonic()
+    if not complete():
+        raise RuntimeError(f"the recorder has {have()} messages, the episode published "
+                           f"{need}: it lost samples (no progress for "
+                           f"{RECORDER_STALL_S:.0f} s)")
+    bad = intrusions(diagnostics)
+    if bad:
+        raise RuntimeError(f"another publisher or node joined this run's graph: {bad}")
+    procs.stop(procs.procs[0], timeout=90.0)  # it writes what it still has queued
     return bag
 
 

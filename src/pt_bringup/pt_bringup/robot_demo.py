@@ -19,7 +19,6 @@ code 2 for a bad parameter file.
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -42,32 +41,23 @@ def _samples(box) -> tuple[np.ndarray, np.ndarray]:
 
 def _run(params: Path, robot: dict, out: Path, timeout: float) -> dict:
     """Run the nodes; ``{chain: (t, x)}``, the commands, the bridge's last diagnostics."""
-    import rclpy
+    from pt_bringup.demo import ros_graph
+    with ros_graph(out, "robot_demo") as (procs, node, executor):
+        return _episode(procs, node, executor, params, robot, timeout)
+
+
+def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -> dict:
     from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64MultiArray
     from std_srvs.srv import Trigger
 
-    from pt_bringup.demo import _exe, _Processes, _statuses, _wait
+    from pt_bringup.demo import _exe, _statuses, _wait
     from pt_core.joint import BRIDGE
     from pt_core.robot import SIM
-    from pt_ros_common.domain import reserve_domain
     from pt_ros_common.qos import DATA_QOS, STATUS_QOS
 
-    env = dict(os.environ)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    given = env.get("ROS_DOMAIN_ID")
-    reservation = reserve_domain(int(given) if given else None)
-    env.update(ROS_DOMAIN_ID=str(reservation.domain), ROS_HOME=str(out / "ros_home"),
-               PYTHONUNBUFFERED="1")
     chains = robot["chains"]
     topics = [chains.topic(i, "state") for i in range(len(chains.names))]
-    procs = _Processes(out, env)
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=reservation.domain)
-    node = rclpy.create_node("robot_demo", context=ctx)
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
     boxes = {t: [] for t in topics}
     for t in topics:
         node.create_subscription(Float64MultiArray, t, boxes[t].append, DATA_QOS)
@@ -77,45 +67,37 @@ def _run(params: Path, robot: dict, out: Path, timeout: float) -> dict:
     node.create_subscription(Float64MultiArray, f"/{SIM}/status", status.append, 10000)
     diagnostics: list = []
     node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, STATUS_QOS)
-    try:
-        print(f"demo: ROS_DOMAIN_ID={reservation.domain}, localhost discovery, logs in {out}")
-        ros = ["--ros-args", "--params-file", str(params)]
-        for name in ([] if chains.single else chains.names):
-            procs.start(f"controller_{name}", [_exe("pt_controller", "controller_node"), *ros,
-                                               "-r", f"__ns:=/{name}"])
-        if chains.single:
-            procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
-        procs.start("bridge", [_exe("pt_ros2_control_bridge", "bridge_node"), *ros])
-        procs.start("mujoco_sim", [_exe("pt_mujoco_sim", "mujoco_sim_node"), *ros,
-                                   "-p", "autostart:=false"])
-        _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in topics), 60.0,
-              "the bridge's state topics", procs)
-        cli = node.create_client(Trigger, f"/{SIM}/reset")
-        _wait(node, executor, cli.service_is_ready, 30.0, f"/{SIM}/reset", procs)
-        end = time.monotonic() + 1.0          # the probe's readers match every writer
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        fut = cli.call_async(Trigger.Request())
-        _wait(node, executor, fut.done, 30.0, "the simulator to start", procs)
-        t0 = time.monotonic()
-        _wait(node, executor, lambda: bool(status) and status[-1].data[2] == 1.0, timeout,
-              "the episode to end", procs)
-        last = status[-1].data[0]
-        print(f"demo: episode of {int(status[-1].data[1])} samples in "
-              f"{time.monotonic() - t0:.1f} s wall")
-        _wait(node, executor, lambda: all(b and b[-1].data[0] == last for b in boxes.values()),
-              30.0, "the last sample through the bridge", procs)
-        _wait(node, executor, lambda: _statuses(diagnostics).get(f"/{BRIDGE}", {}).get("t")
-              == str(last), 30.0, "the bridge's diagnostics", procs)
-        bridge = _statuses(diagnostics)[f"/{BRIDGE}"]
-    finally:
-        procs.stop_all()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-        reservation.release()
+    ros = ["--ros-args", "--params-file", str(params)]
+    for name in ([] if chains.single else chains.names):
+        procs.start(f"controller_{name}", [_exe("pt_controller", "controller_node"), *ros,
+                                           "-r", f"__ns:=/{name}"])
+    if chains.single:
+        procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
+    procs.start("bridge", [_exe("pt_ros2_control_bridge", "bridge_node"), *ros])
+    procs.start("mujoco_sim", [_exe("pt_mujoco_sim", "mujoco_sim_node"), *ros,
+                               "-p", "autostart:=false"])
+    _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in topics), 60.0,
+          "the bridge's state topics", procs)
+    cli = node.create_client(Trigger, f"/{SIM}/reset")
+    _wait(node, executor, cli.service_is_ready, 30.0, f"/{SIM}/reset", procs)
+    end = time.monotonic() + 1.0          # the probe's readers match every writer
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    fut = cli.call_async(Trigger.Request())
+    _wait(node, executor, fut.done, 30.0, "the simulator to start", procs)
+    t0 = time.monotonic()
+    _wait(node, executor, lambda: bool(status) and status[-1].data[2] == 1.0, timeout,
+          "the episode to end", procs)
+    last = status[-1].data[0]
+    print(f"demo: episode of {int(status[-1].data[1])} samples in "
+          f"{time.monotonic() - t0:.1f} s wall")
+    _wait(node, executor, lambda: all(b and b[-1].data[0] == last for b in boxes.values()),
+          30.0, "the last sample through the bridge", procs)
+    _wait(node, executor, lambda: _statuses(diagnostics).get(f"/{BRIDGE}", {}).get("t")
+          == str(last), 30.0, "the bridge's diagnostics", procs)
     return {"states": {t: _samples(b) for t, b in boxes.items()},
-            "commands": np.array([list(m.data) for m in commands]), "bridge": bridge}
+            "commands": np.array([list(m.data) for m in commands]),
+            "bridge": _statuses(diagnostics)[f"/{BRIDGE}"]}
 
 
 def _plot(path: Path, t: np.ndarray, q: dict, r: dict, tp: dict, title: str) -> None:

@@ -83,7 +83,7 @@ def test_common_section_namespaces_and_nesting(tmp_path):
               l: [2.0]
         """)
     secs = load_params_file(path)
-    assert set(secs) == {"plant", "observer", "controller", "ros2_control_bridge"}
+    assert set(secs) == {"plant", "observer", "controller", "ros2_control_bridge", "mujoco_sim"}
     assert secs["observer"] == {"order": 2, "system.a": [0.0, 0.0], "system.c": [1.0, 0.0]}
     assert secs["controller"]["smc.k"] == 3.0 and secs["plant"]["x0"] == [1.0, -1.0]
     cfg = ClosedLoopConfig.from_sections(secs)

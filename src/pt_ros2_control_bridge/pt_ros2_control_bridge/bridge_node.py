@@ -114,6 +114,11 @@ class BridgeNode(ManagedNode):
         if all(lim == float("inf") for lim in self.limits.limits):
             self.get_logger().warning("no joint.effort_limit and no dynamics.model: the "
                                       "commands are not limited")
+        if self.lockstep:
+            self.get_logger().warning("lockstep: true: one command per joint sample, no "
+                                      "joint_timeout / control_timeout (a simulator that "
+                                      "waits, as mujoco_sim's lockstep); a robot needs "
+                                      "lockstep: false")
 
     def start(self) -> None:
         self.last_joint_rx = self.last_control_rx = time.monotonic()
