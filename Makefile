@@ -1,5 +1,6 @@
 # pt_control: the two commands of README.md, and friends.
 #   make demo [EXAMPLE=1|1-guas|1-song|2|2-noise|3|3-tp3|3-tp4|4|5]   closed-loop demo (3 nodes, bag, plot)
+#   make demo EXAMPLE=arm                                          the MuJoCo arm, every joint (docs/robots.md)
 #   make test                                                      full test suite
 #   make bench        every benchmark, one table (docs/BENCHMARKS.md); make soak: 10-minute memory soak
 #   make golden       regenerate the golden bags in tests/data (only for an intended behaviour change)

@@ -8,7 +8,7 @@
   of the same file (bit for bit), |e| at tp per joint within the bound;
 * lockstep, the arm without a model (J u, gravity unmodelled): never a command beyond the
   limits, the guard or convergence;
-* real time, the pendulum at 200 Hz, from rest with computed torque (converges) and
+* real time at 200 Hz: the arm with computed torque from rest (converges), the pendulum
   linearised from 2 rad/s (converges or stops by the guard; never beyond the limit);
 * a setpoint changed at run time for one joint (``reference.setpoint`` of
   ``/joint2/controller``).
@@ -161,20 +161,25 @@ def _realtime(ros, params):
     return robot, t, x, cmd, diag
 
 
-def test_realtime_pendulum_with_computed_torque_converges(ros):
-    """From q = 1 rad at rest, tau = M u + c at 200 Hz in real time (measured here |q(tp)|
-    2e-9 to 6e-8, max |tau| 3.3 N m; asserted: converged, as a loaded CI machine holds).
+def test_realtime_arm_with_computed_torque_converges(ros):
+    """Both joints from rest to their targets, tau = M u + c at 200 Hz in real time (measured
+    |e(tp)| 9.6e-10 per joint in benchmarks/bench_robot.py; asserted here: converged and
+    within the limits, as a loaded CI machine holds).
     """
-    params = derived_params(PENDULUM, ros.tmp / "p.yaml", **{
-        "/**": {"system.a": [0.0, 0.0]}, SIM: {"autostart": False},
-        BRIDGE: {"dynamics.model": "pendulum"}})
-    robot, t, x, cmd, _ = _realtime(ros, params)
-    k = int(np.searchsorted(t, 3.0 - 1e-9))
-    print(f"\nreal-time pendulum, computed torque: |q(tp)| = {abs(x[k, 0]):.3g}, "
-          f"|q(end)| = {abs(x[-1, 0]):.3g}, {len(t)} states, max |tau| "
-          f"{np.max(np.abs(cmd)):.3g}")
-    assert t[0] == 0.0 and abs(x[0, 0] - 1.0) < 1e-12
-    assert abs(x[-1, 0]) < 0.05 and np.all(np.abs(cmd) <= 10.0)
+    params = derived_params(ARM, ros.tmp / "arm.yaml", **{"/**": {"lockstep": False},
+                                                          SIM: {"autostart": False}})
+    robot, states, _, commands, _ = run_episode(ros, params, timeout=60.0)
+    cmd = _commands(commands)
+    err = {}
+    for j, target in (("joint1", 0.8), ("joint2", -0.6)):
+        t, x = states[f"{j}/state"]
+        k = int(np.searchsorted(t, 2.0 - 1e-9))
+        err[j] = (float(abs(x[min(k, t.size - 1), 0] - target)), float(abs(x[-1, 0] - target)))
+        assert t[0] == 0.0 and x[0, 0] == 0.0
+    print(f"\nreal-time arm, computed torque: |e(tp)|, |e(end)| = {err}, {len(cmd)} commands, "
+          f"max |tau| {np.max(np.abs(cmd), axis=0)}")
+    assert all(end < 0.05 for _, end in err.values())
+    assert np.all(np.isfinite(cmd)) and np.all(np.abs(cmd) <= [20.0, 10.0])
 
 
 def test_realtime_linearised_pendulum_from_motion_converges_or_stops_by_the_guard(ros):

@@ -18,6 +18,8 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>pt_core</exec_depend>
   <exec_depend>pt_ros_common</exec_depend>
   <exec_depend>pt_bag</exec_depend>
