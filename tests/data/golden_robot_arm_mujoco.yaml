@@ -45,9 +45,9 @@
     ntv.k: 6.0
     ntv.k_post: 1.0
     guard.freeze_before: 0.05
-/joint1/controller:
+/**/joint1/controller:
   ros__parameters:
     reference.setpoint: 0.8
-/joint2/controller:
+/**/joint2/controller:
   ros__parameters:
     reference.setpoint: -0.6
