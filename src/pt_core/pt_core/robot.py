@@ -368,8 +368,8 @@ def load_robot_file(path: str, namespace: str = "") -> dict[str, Any]:
 
 def check_mujoco_loop(robot: Mapping[str, Any]) -> None:
     """The rules of simulator <-> bridge <-> controllers: the same joints, controller name,
-    rate and clock; every controller of the bridge's order, feeding back ``state``, and
-    building (each joint's law and reference).
+    rate and clock; every controller of the bridge's order, feeding back ``state``, with
+    ``system.a = 0`` under computed torque, and building (each joint's law and reference).
     """
     from .config import build_controller
     bridge, sim = robot["bridge"], robot["sim"]
@@ -385,6 +385,9 @@ def check_mujoco_loop(robot: Mapping[str, Any]) -> None:
                                  f"got {c[key]!r} and {bridge[key]!r}")
         if c["feedback"] != "state":
             raise ValueError(f"{who}.feedback: must be state with the ros2_control bridge")
+        if bridge["dynamics.model"] and any(a != 0.0 for a in c["system.a"]):
+            raise ValueError(f"{who}.system.a: must be zeros with the computed torque of "
+                             f"dynamics.model (each joint is q'' = u), got {c['system.a']}")
         try:
             build_controller(c)
         except ValueError as exc:

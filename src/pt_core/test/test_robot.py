@@ -122,6 +122,9 @@ def test_a_robot_file_gives_one_controller_per_joint_and_is_checked(tmp_path):
             ({"/joint2/controller": {"feedback": "state_estimate"}},
              "joint2/controller.feedback: must be state"),
             ({"/joint1/controller": {"ntv.k": 1.0}}, "joint1/controller: ntv.k"),
+            ({"/**/ros2_control_bridge": {"dynamics.model": "two_link_arm"},
+              "/joint2/controller": {"system.a": [-1.0, 0.0]}},
+             "joint2/controller.system.a: must be zeros with the computed torque"),
             ({"/**/ros2_control_bridge": {"controlled_joints": ["joint3"]}},
              "controlled_joints: .*joint3")):
         with pytest.raises(ValueError, match=rule):
