@@ -54,7 +54,9 @@ def _reset(w: World) -> None:
 
 
 def realtime_arm(rate_hz: float = 200.0) -> dict:
-    """One real-time episode of the arm (3 s, tp = 2 s): |e(tp)| per joint, samples."""
+    """One real-time episode of the arm (3 s, tp = 2 s, ``guard.freeze_before`` 0.3 s):
+    |e(tp)| per joint, samples.
+    """
     import numpy as np
     from std_msgs.msg import Float64MultiArray
     from pt_ros_common.qos import DATA_QOS
@@ -65,6 +67,8 @@ def realtime_arm(rate_hz: float = 200.0) -> dict:
             params = _arm_file(tmp)
             doc = yaml.safe_load(params.read_text())
             doc["/**"]["ros__parameters"].update(lockstep=False, rate_hz=rate_hz)
+            # mu frozen 0.3 s before tp in real time (robot_joint_effort.yaml's reason)
+            doc["/**/controller"]["ros__parameters"]["guard.freeze_before"] = 0.3
             params.write_text(yaml.safe_dump(doc))
             got = {j: [] for j in ("joint1", "joint2")}
             for j, box in got.items():

@@ -162,12 +162,16 @@ def _realtime(ros, params):
 
 
 def test_realtime_arm_with_computed_torque_converges(ros):
-    """Both joints from rest to their targets, tau = M u + c at 200 Hz in real time (measured
-    |e(tp)| 9.6e-10 per joint in benchmarks/bench_robot.py; asserted here: converged and
-    within the limits, as a loaded CI machine holds).
+    """Both joints from rest to their targets, tau = M u + c at 200 Hz in real time (|e(tp)|
+    per joint is benchmarks/bench_robot.py's figure; asserted here: converged and within the
+    limits, as a loaded CI machine holds).
     """
-    params = derived_params(ARM, ros.tmp / "arm.yaml", **{"/**": {"lockstep": False},
-                                                          SIM: {"autostart": False}})
+    # real time: mu frozen 0.3 s before tp, as robot_joint_effort.yaml (the loop's delay is one
+    # to two periods, more under load; at the lockstep file's 0.05 s a CI-like load of 8
+    # diverged it once near tp, |e| 4 rad at t = 3 s)
+    params = derived_params(ARM, ros.tmp / "arm.yaml", **{
+        "/**": {"lockstep": False}, SIM: {"autostart": False},
+        "controller": {"guard.freeze_before": 0.3}})
     robot, states, _, commands, _ = run_episode(ros, params, timeout=60.0)
     cmd = _commands(commands)
     err = {}

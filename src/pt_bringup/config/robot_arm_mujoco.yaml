@@ -7,7 +7,8 @@
 # Lockstep at 200 Hz: deterministic, the same as pt_mujoco_sim.episode.run_lockstep.
 #   ros2 launch pt_bringup pt_control.launch.py robot:=mujoco model:=two_link_arm
 # On a real arm: keep the bridge and controller sections (joints, controller_name and
-# dynamics.model the robot's), set lockstep: false, leave out the mujoco_sim section.
+# dynamics.model the robot's), set lockstep: false and guard.freeze_before: 0.3 (real time:
+# one to two periods of delay), leave out the mujoco_sim section.
 /**:
   ros__parameters:
     order: 2

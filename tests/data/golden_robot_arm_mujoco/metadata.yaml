@@ -8,20 +8,20 @@ rosbag2_bagfile_information:
     golden_tool: tools/make_golden_bags.py
     recorder: pt_bag.record_node
   duration:
-    nanoseconds: 3751340187
+    nanoseconds: 3490163710
   files:
   - duration:
-      nanoseconds: 3751340187
+      nanoseconds: 3490163710
     message_count: 1204
     path: golden_robot_arm_mujoco.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797504946976616523
+      nanoseconds_since_epoch: 1797506636907296770
   message_count: 1204
   relative_file_paths:
   - golden_robot_arm_mujoco.mcap
   ros_distro: jazzy
   starting_time:
-    nanoseconds_since_epoch: 1797504946976616523
+    nanoseconds_since_epoch: 1797506636907296770
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 301
