@@ -205,8 +205,10 @@ def test_realtime_linearised_pendulum_from_motion_converges_or_stops_by_the_guar
         return
     print(f"guard: {msg}")
     assert lvl == 2 and "joint1" in msg and "divergence guard" in msg
-    stop = int(np.argmax(np.all(cmd == 0.0, axis=1) & (np.arange(len(cmd)) > 10)))
-    assert np.all(cmd[stop:] == 0.0)                             # latched: 0 from then on
+    # latched: after the last command at the limit only zeros, for the rest of the episode
+    # (a zero may come before, from a late control in real time)
+    last = int(np.nonzero(cmd[:, 0] != 0.0)[0][-1])
+    assert abs(cmd[last, 0]) == 10.0 and len(cmd) - last > 100, (last, len(cmd))
     ros.call_trigger(f"/{BRIDGE}/reset")
     wait_diagnostics(ros, diag, f"/{BRIDGE}", lambda lvl, msg, v: v["guard"] == "ok" and
                      lvl != 2, 20.0, "the guard released by ~/reset")
