@@ -384,17 +384,18 @@ def test_plot_a_setpoint_run_with_its_parameter_file(procs: Procs, tmp_path: Pat
     error's; a file that is not a valid parameter file is an error, not a silent plot.
     """
     bag = tmp_path / "syn"
-    write_synthetic_bag(bag, n=1000)
+    write_synthetic_bag(bag, n=300)
     params = SRC / "pt_bringup" / "config" / "example4_setpoints.yaml"
     out_dir = tmp_path / "png"
     rc, out, err = procs.finish(procs.module("pt_bag.plot_bag", bag, "--out", out_dir,
-                                             "--params-file", params, "--dpi", "80"))
+                                             "--params-file", params, "--dpi", "80"),
+                                timeout=120)   # matplotlib's import: 25 s at load 8
     assert rc == 0, err
     assert {p.name for p in out_dir.iterdir()} == {"states.png", "control.png", "norm.png"}
     bad = tmp_path / "bad.yaml"
     bad.write_text("/**:\n  ros__parameters:\n    order: 0\n")
     rc, out, err = procs.finish(procs.module("pt_bag.plot_bag", bag, "--out", tmp_path / "x",
-                                             "--params-file", bad))
+                                             "--params-file", bad), timeout=120)
     assert rc == 1 and "pt-plot: error:" in err and "order" in err, err
 
 

@@ -100,29 +100,10 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
             "bridge": _statuses(diagnostics)[f"/{BRIDGE}"]}
 
 
-def _plot(path: Path, t: np.ndarray, q: dict, r: dict, tp: dict, title: str) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
-    for i, name in enumerate(q):
-        color = f"C{i}"
-        ax.plot(t, q[name], color=color, label=f"{name}: q")
-        ax.plot(t, r[name], color=color, linestyle="--", label=f"{name}: target")
-        ax.axvline(tp[name], color=color, linestyle=":", linewidth=1.0)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("joint position (rad)")
-    ax.set_title(title)
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 def main(params: Path, out: Path, tolerance: float = TOLERANCE, timeout: float = 600.0,
          figure: Optional[Path] = None) -> int:
     """Run and score one robot file (see the module docstring); the exit code."""
+    from pt_core.plotting import plot_joints
     from pt_core.reference import reference_along
     from pt_core.robot import load_robot_file
     try:
@@ -173,9 +154,9 @@ def main(params: Path, out: Path, tolerance: float = TOLERANCE, timeout: float =
     cols = np.column_stack([t] + [np.column_stack([q[n], r[n]]) for n in chains.names])
     header = "t," + ",".join(f"q_{n},r_{n}" for n in chains.names)
     np.savetxt(out / "trajectory.csv", cols, delimiter=",", header=header, comments="")
-    _plot(out / "joints.png", t, q, r, tps, f"{params.stem}: every joint to its target at tp")
-    if figure is not None:
-        _plot(figure, t, q, r, tps, f"{params.stem}: every joint to its target at tp")
+    title = f"{params.stem}: every joint to its target at tp"
+    for path in [out / "joints.png"] + ([figure] if figure is not None else []):
+        plot_joints(str(path), t, q, r, tps, title)
     print(f"\n{'joint':<8}  {'target':>10}  {'q(tp)':>22}  {'|e(tp)|':>10}  verdict")
     for name, target, qt, e in rows:
         print(f"{name:<8}  {target:>10.4g}  {qt:>22.17g}  {e:>10.3g}  "

@@ -3,18 +3,19 @@
 One style (:data:`PAPER_STYLE`, a single-column paper figure) and one set of names:
 ``states.png``, ``control.png``, ``norm.png`` and, with an observer, ``estimation_error.png``.
 A run with a reference shows the error: r dashed over x1 in ``states.png``, each segment's
-reach time (its start + tp) marked, and ``norm.png`` is ||x - r||.
+reach time (its start + tp) marked, and ``norm.png`` is ||x - r||.  A robot's joints:
+:func:`plot_joints` (``joints.png`` of the robot demo).
 """
 
 from __future__ import annotations
 
 import math
 import os
-from typing import Optional, Sequence
+from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["PAPER_STYLE", "FIGURES", "plot_run"]
+__all__ = ["PAPER_STYLE", "FIGURES", "plot_run", "plot_joints"]
 
 #: matplotlib rc settings of every figure.
 PAPER_STYLE = {
@@ -149,3 +150,39 @@ def plot_run(out_dir: str, t: np.ndarray, x: np.ndarray, u: Optional[np.ndarray]
             ax.legend(loc="best")
             save(fig, "estimation_error")
     return paths
+
+
+def plot_joints(path: str, t: np.ndarray, q: Mapping[str, np.ndarray],
+                r: Mapping[str, np.ndarray], tp: Mapping[str, float], title: str = "",
+                dpi: int = 200) -> str:
+    """One figure of a robot's joints: each joint's position and its target (dashed, the same
+    colour), its tp marked (dotted); returns ``path``.
+
+    Parameters
+    ----------
+    path : str
+        The file to write (its suffix gives the format).
+    t : (N,) array
+        Sample times.
+    q, r, tp : mappings by joint name
+        Position (N,), target (N,) and prescribed time of each joint.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with plt.rc_context(PAPER_STYLE):
+        fig, ax = plt.subplots(figsize=(5.0, 2.8))
+        for i, name in enumerate(q):
+            color = f"C{i}"
+            ax.plot(t, q[name], color=color, label=f"{name}: $q$")
+            ax.plot(t, r[name], color=color, ls="--", lw=1.0, label=f"{name}: target")
+            ax.axvline(tp[name], color=color, ls=":", lw=0.8)
+        ax.set_xlabel("$t$ [s]")
+        ax.set_ylabel("joint position [rad]")
+        if title:
+            ax.set_title(title)
+        ax.legend(loc="best")
+        fig.savefig(path, dpi=dpi)
+        plt.close(fig)
+    return path
