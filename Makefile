@@ -3,6 +3,7 @@
 #   make test                                                      full test suite
 #   make bench        every benchmark, one table (docs/BENCHMARKS.md); make soak: 10-minute memory soak
 #   make golden       regenerate the golden bags in tests/data (only for an intended behaviour change)
+#   make docker-test  build docker/Dockerfile with podman, the demo run inside (docs/container.md)
 SHELL := /bin/bash
 VENV ?= $(CURDIR)/.venv
 EXAMPLE ?= 1
@@ -10,7 +11,7 @@ RUN := tools/with_env.sh $(VENV)
 STAMP := $(VENV)/.pt_control_installed
 SOURCES := $(shell find src -name '*.py' -o -name '*.xml' -o -name '*.yaml' -o -name '*.cfg' | sort)
 
-.PHONY: setup build demo test test-core bench soak golden clean
+.PHONY: setup build demo test test-core bench soak golden docker-test clean
 
 setup: $(STAMP)
 
@@ -43,6 +44,9 @@ soak: build
 
 golden: build
 	$(RUN) python tools/make_golden_bags.py
+
+docker-test:
+	tools/docker_test.sh
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log
