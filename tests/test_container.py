@@ -51,7 +51,7 @@ def docker_test():
         if REQUIRED:
             pytest.fail(why)
         pytest.skip(why)
-    # measured: 4-8 min from nothing (debootstrap, apt, pip), 50 s with the cached layers
+    # measured (docs/container.md): cold 7-9 min on the loaded 2-core machine, warm 50-70 s
     res = subprocess.run(["make", "docker-test"], cwd=ROOT, capture_output=True, text=True,
                          timeout=1800)
     assert res.returncode == 0, (res.stdout + res.stderr)[-8000:]
@@ -68,8 +68,8 @@ def test_make_docker_test_builds_the_image_and_its_demo_records_every_sample(doc
 
 
 def test_the_image_holds_the_workspace_and_no_build_cache(docker_test):
-    """The final stage: the install tree sourced the usual way, the check's report, and none
-    of the build's caches (apt lists, pip cache, colcon build/ and log/, the sources).
+    """The final stage: the install tree with its setup.bash, the check's report, and none
+    of the build's caches (apt lists and .debs, pip cache, colcon build/ and log/, sources).
     """
     mount = subprocess.run(["podman", "image", "mount", TAG], capture_output=True, text=True,
                            timeout=120)
