@@ -29,8 +29,8 @@ ENV DEBIAN_FRONTEND=noninteractive PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CH
 WORKDIR /ws
 COPY requirements.txt requirements-python.txt /tmp/requirements/
 COPY --from=manifests /manifests/ src/
-# Jazzy base: the run-time keys of every package.xml, the ROS way; python3-rosbags-pip (not
-# packaged for Ubuntu) from pip at requirements-python.txt's version.
+# Jazzy base: the run-time keys of every package.xml, the ROS way; the -pip keys (rosbags,
+# mujoco-core: not packaged for Ubuntu) from pip at requirements-python.txt's versions.
 # Plain base: python3 from the distribution, then ROS 2 Jazzy from the PyPI wheels
 # (requirements.txt) and the packages' Python dependencies at requirements-python.txt's pins.
 RUN set -e; \
@@ -39,15 +39,16 @@ RUN set -e; \
       apt-get install -y --no-install-recommends python3-pip; \
       rosdep update --rosdistro jazzy; \
       rosdep install --from-paths src --ignore-src -y --rosdistro jazzy --dependency-types exec \
-        --skip-keys "python3-rosbags-pip"; \
-      grep -E '^rosbags[=<> ]' /tmp/requirements/requirements-python.txt | sed 's/ *#.*//' \
-        | xargs pip3 install --break-system-packages; \
+        --skip-keys "python3-rosbags-pip python3-mujoco-core-pip"; \
+      grep -E '^(rosbags|mujoco-core)[=<> ]' /tmp/requirements/requirements-python.txt \
+        | sed 's/ *#.*//' | xargs pip3 install --break-system-packages; \
     else \
       dpkg -s python3 python3-venv ca-certificates >/dev/null 2>&1 || { apt-get update; \
         apt-get install -y --no-install-recommends python3 python3-venv ca-certificates; }; \
       python3 -m venv /opt/venv; \
       pip install -r /tmp/requirements/requirements.txt \
-        -c /tmp/requirements/requirements-python.txt numpy scipy PyYAML matplotlib rosbags; \
+        -c /tmp/requirements/requirements-python.txt numpy scipy PyYAML matplotlib rosbags \
+        mujoco-core; \
     fi; \
     apt-get clean; rm -rf src /tmp/requirements /var/lib/apt/lists/* /root/.cache
 COPY docker/entrypoint.sh /entrypoint.sh

@@ -182,7 +182,8 @@ def test_dockerfile_installs_dependencies_with_rosdep_and_only_the_missing_keys_
     for xml in (ROOT / "src").glob("*/package.xml"):
         declared |= set(re.findall(r"<(?:exec|test)_depend>([^<]+)<", xml.read_text()))
     assert skipped <= declared, f"skipped keys nobody declares: {skipped - declared}"
-    pip_names = {"python3-rosbags-pip": "rosbags", "mcap-ros2-support": "mcap-ros2-support"}
+    pip_names = {"python3-rosbags-pip": "rosbags", "mcap-ros2-support": "mcap-ros2-support",
+                 "python3-mujoco-core-pip": "mujoco-core"}
     reqs = (ROOT / "requirements-python.txt").read_text()
     for key in skipped:
         assert re.search(rf"^{re.escape(pip_names[key])}[=<>]", reqs, re.M), key
