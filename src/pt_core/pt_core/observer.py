@@ -15,32 +15,16 @@ and the observer (eq. 30) is::
 
     xihat' = J xihat + Bxi u + Dxi y + g(t) (y - xihat_1).
 
-The error ``e = xi - xihat`` obeys ``e' = J e - g(t) e_1`` (eq. 31), i.e.
-``e_1^(n) + sum_q D^(n-q) (g_q e_1) = 0``.  The gains are chosen so that
-``w = mu1^p e_1`` with ``mu1 = T / (T - t)`` and ``p = m0 + n`` solves the
-constant-coefficient ODE ``w^(n) + r_1 w^(n-1) + ... + r_n w = 0``; with
-``delta = 1 / (T - t)`` this gives the closed form
+The gains g(t) (closed form, Lemma 2's decay, the rule on ``r``) are in
+:mod:`pt_core.observer_gains`; the derivation is in ``docs/observer.md``.
 
-.. math::
-
-    g_q(t) = \\sum_{j=0}^{q} r_{q-j} \\binom{n-q+j}{j} p^{\\underline{j}}
-             \\delta^j, \\qquad r_0 = 1,
-
-which equals the paper's recursion for ``g_i`` read with ``mu1^(i-j)``
-(errata 2, 3) and reproduces Example 2 exactly.  Then ``e_1 ~ mu1^-p`` and
-``e_i ~ mu1^-(p-i+1)``, so ``|e| <= c mu1^-(m0+1)`` (Lemma 2, errata 4).
-The derivation is in ``docs/observer.md``.
-
-``r`` is validated with the corrected sign (errata 1):
-``s^n + r_1 s^(n-1) + ... + r_n`` must be Hurwitz, i.e.
-``Lambda = J - r e_1^T`` is Hurwitz.
-
-After T the paper is silent (errata 5); ``after_T`` selects
-``"constant_gains"`` (``g = r``, the Luenberger observer with error matrix
-Lambda) or ``"open_loop"`` (``g = 0``).  For sampled-data use the guard
-parameters ``freeze_before`` and ``switch_before`` bound the gains before T;
-in addition ``delta`` is always capped (:attr:`PrescribedTimeObserver.delta_max`)
-so that no gain is ever Inf or NaN.
+After T the paper does not say what the observer does (``docs/observer.md``, section 6);
+``after_T`` selects ``"constant_gains"`` (``g = r``, the Luenberger observer with error
+matrix Lambda) or ``"open_loop"`` (``g = 0``).  For sampled-data use the guard
+parameters ``freeze_before`` and ``switch_before`` bound the gains before T (their
+rule is :class:`pt_core.schedule.PhaseSchedule`'s, with T as the singular time); in
+addition ``delta`` is always capped (:attr:`PrescribedTimeObserver.delta_max`) so that
+no gain is ever Inf or NaN.
 
 No ROS imports: this module is shared by the simulation and the ROS observer
 node, which call the same :meth:`PrescribedTimeObserver.step`.
@@ -53,52 +37,27 @@ from typing import Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .params import ORDER, SYSTEM_A, SYSTEM_C, ParamSpec, doc_default, per_state, zeros
-from .validation import (
-    require_finite,
-    require_hurwitz,
-    require_int_range,
-    require_nonnegative,
-    require_positive,
-)
+from .observer_gains import (MU1_MAX, M0, R, T_SPEC, check_gain_params, delta_overflow_bound,
+                             frozen_rate_factor, gain_polynomials, horner_rows)
+from .params import ORDER, SYSTEM_A, SYSTEM_C, ParamSpec, per_state, zeros
+from .schedule import PhaseSchedule, guard_specs
 
 __all__ = [
     "AFTER_T_CHOICES",
     "OUTPUT_HOLD_CHOICES",
-    "MU1_MAX",
-    "GAIN_MAX",
     "SUBSTEPS_MAX",
     "observer_canonical_form",
-    "observer_gains",
-    "gain_polynomials",
-    "frozen_rate_factor",
     "PrescribedTimeObserver",
     "PARAMS",
 ]
 
-#: Allowed values of ``after_T`` (errata 5).
+#: Allowed values of ``after_T`` (``docs/observer.md``, section 6).
 AFTER_T_CHOICES: Tuple[str, ...] = ("constant_gains", "open_loop")
 #: Allowed values of ``output_hold``.
 OUTPUT_HOLD_CHOICES: Tuple[str, ...] = ("linear", "zero")
-#: Hard cap on ``mu1 = T / (T - t)`` used by the guarded gains: ``delta =
-#: mu1 / T`` never exceeds ``MU1_MAX / T`` (nor the overflow bound below).
-MU1_MAX: float = 1e12
-#: Every guarded gain satisfies ``|g_q| <= GAIN_MAX`` (delta is capped so).
-GAIN_MAX: float = 1e300
 #: Upper bound accepted for ``substeps``.
 SUBSTEPS_MAX: int = 1000
-#: Upper bound accepted for ``m0`` (the gains are polynomials of degree m0 + n in delta).
-M0_MAX: int = 100
 
-_GUARD_DOC = "Guard of the sampled loop near the singular time (see README, 'Guard'): "
-T_SPEC = ParamSpec("T", "double", 4.0, "Observer's prescribed time T (s); must be <= tp.",
-                   lo=0.0, lo_open=True, hi=1e9)
-M0 = ParamSpec("m0", "int", 3, "Integer m0 >= 1 of Lemma 2 (decay mu1^-(m0+1)).",
-               lo=1, hi=M0_MAX)
-R = ParamSpec("r", "double_array", doc_default("(s+1)^n: [n, ..., 1]")(
-    lambda n: [float(math.comb(n, i)) for i in range(1, n + 1)]),
-    "r_1..r_n: s^n + r1 s^(n-1) + ... + rn must be Hurwitz (Lambda = J - r e1^T).",
-    length=per_state, length_text="order n")
 XHAT0 = ParamSpec("xhat0", "double_array", zeros, "Initial estimate xhat(0) (length n).",
                   length=per_state, length_text="order n")
 AFTER_T = ParamSpec("after_T", "string", "constant_gains",
@@ -109,44 +68,22 @@ OUTPUT_HOLD = ParamSpec("output_hold", "string", "linear",
                         "(hold y_k-1).", choices=OUTPUT_HOLD_CHOICES)
 SUBSTEPS = ParamSpec("substeps", "int", 1, "RK4 sub-steps per sample period.",
                      lo=1, hi=SUBSTEPS_MAX)
-GUARD_SWITCH = ParamSpec("guard.switch_before", "double", 0.0,
-                         _GUARD_DOC + "switch to the after-T gains this many seconds before T.",
-                         lo=0.0, hi=1e9)
-GUARD_FREEZE = ParamSpec("guard.freeze_before", "double", 0.01,
-                         _GUARD_DOC + "freeze the time-varying gains at their value this many "
-                         "seconds before T.", lo=0.0, hi=1e9)
+GUARD_SWITCH, GUARD_FREEZE = guard_specs(
+    "switch to the after-T gains this many seconds before T.",
+    "freeze the time-varying gains at their value this many seconds before T.")
 #: The observer's own parameters (the observer node adds the common ones and its loop settings).
 PARAMS = (T_SPEC, M0, R, XHAT0, AFTER_T, OUTPUT_HOLD, SUBSTEPS, GUARD_SWITCH, GUARD_FREEZE)
 
-_NAME_A = "system.a"
-_NAME_C = "system.c"
-_NAME_T = "T"
-_NAME_M0 = "m0"
-_NAME_R = "r"
-_NAME_FREEZE = "guard.freeze_before"
-_NAME_SWITCH = "guard.switch_before"
+#: The rules of :meth:`PrescribedTimeObserver.step`'s arguments (signals, not parameters).
+_SIGNAL = ParamSpec("signal", "double", 0.0, "A time, input or output sample.")
+_STEP = ParamSpec("dt", "double", 0.0, "Step of the integration (s).", lo=0.0)
 
-
-# ---------------------------------------------------------------------------
-# validation helpers
-# ---------------------------------------------------------------------------
 
 def _check_system(a: Iterable[float], c: Iterable[float]) -> Tuple[np.ndarray, np.ndarray]:
     a_arr = np.array(SYSTEM_A.check(a))
-    n = ORDER.check(a_arr.size, where=f"{_NAME_A}: length (order n)")
+    n = ORDER.check(a_arr.size, where="system.a: length (order n)")
     c_arr = np.array(SYSTEM_C.check(c, n))
     return a_arr, c_arr
-
-
-def _check_gain_params(n: int, T: Optional[float], m0: int,
-                       r: Iterable[float]) -> Tuple[Optional[float], int, np.ndarray]:
-    T_v = T_SPEC.check(T) if T is not None else None
-    m0_v = M0.check(m0)
-    r_v = np.array(R.check(r, n))
-    r_v = require_hurwitz(_NAME_R, r_v,
-                          "s^n + r1 s^(n-1) + ... + rn (observer matrix Lambda = J - r e1^T, "
-                          "errata 1)")
-    return T_v, m0_v, r_v
 
 
 # ---------------------------------------------------------------------------
@@ -207,7 +144,7 @@ def observer_canonical_form(a: Iterable[float],
     rank = int(np.linalg.matrix_rank(O_x))
     if rank < n:
         raise ValueError(
-            f"{_NAME_C}: (A, c) must be observable (rank of [c; cA; ...; cA^(n-1)] = n = {n}), "
+            f"system.c: (A, c) must be observable (rank of [c; cA; ...; cA^(n-1)] = n = {n}), "
             f"got rank {rank} for c = {c_arr.tolist()}, a = {a_arr.tolist()}")
     Dxi = a_arr[::-1].copy()
     Bxi = c_arr[::-1].copy()
@@ -218,149 +155,6 @@ def observer_canonical_form(a: Iterable[float],
     O_xi = _observability_matrix(A_xi, e1)  # unit lower triangular
     M = np.linalg.solve(O_xi, O_x)
     return M, Bxi, Dxi
-
-
-# ---------------------------------------------------------------------------
-# gains (eq. 30's g_i, closed form of the paper's recursion)
-# ---------------------------------------------------------------------------
-
-def gain_polynomials(n: int, m0: int, r: Iterable[float]) -> np.ndarray:
-    """Coefficients of the gains as polynomials in ``delta = 1 / (T - t)``.
-
-    .. math::
-
-        g_q = \\sum_{j=0}^{q} P_{q-1, j} \\delta^j, \\qquad
-        P_{q-1, j} = r_{q-j} \\binom{n-q+j}{j} p (p-1) \\cdots (p-j+1),
-
-    with ``p = m0 + n`` and ``r_0 = 1`` (``P_{q-1, j} = 0`` for ``j > q``).
-    Because ``delta = mu1 / T`` this is the paper's ``g_i(t, T)`` (eq. 30)
-    with the recursion read as in errata 2, 3.
-
-    Parameters
-    ----------
-    n : int
-        System order, >= 1.
-    m0 : int
-        Integer >= 1 (Lemma 2).
-    r : array_like, shape (n,)
-        ``[r_1, ..., r_n]``; ``s^n + r_1 s^(n-1) + ... + r_n`` must be Hurwitz.
-
-    Returns
-    -------
-    numpy.ndarray, shape (n, n + 1)
-        Row ``q - 1`` holds the coefficients of ``delta^0 .. delta^n`` in ``g_q``.
-    """
-    n = require_int_range("n", n, 1)
-    _, m0, r_v = _check_gain_params(n, None, m0, r)
-    p = m0 + n
-    rr = [1.0] + [float(v) for v in r_v]
-    P = np.zeros((n, n + 1))
-    for q in range(1, n + 1):
-        for j in range(q + 1):
-            falling = 1.0
-            for i in range(j):
-                falling *= float(p - i)
-            P[q - 1, j] = rr[q - j] * float(math.comb(n - q + j, j)) * falling
-    if not np.all(np.isfinite(P)):
-        raise ValueError(f"{_NAME_M0}: too large for order n = {n}: the gain coefficients "
-                         f"(m0+n)(m0+n-1)... overflow, got {m0}")
-    return P
-
-
-def _horner_rows(P: Sequence[Sequence[float]], delta: float) -> List[float]:
-    """Evaluate each row of ``P`` (ascending powers) at ``delta`` by Horner."""
-    out = []
-    for q, row in enumerate(P):
-        acc = row[q + 1]
-        for j in range(q, -1, -1):
-            acc = acc * delta + row[j]
-        out.append(acc)
-    return out
-
-
-def observer_gains(t: float, n: int, T: float, m0: int, r: Iterable[float]) -> np.ndarray:
-    """Raw prescribed-time gains ``g_1(t, T), ..., g_n(t, T)`` of eq. (30).
-
-    No guard: valid for ``t < T`` only and unbounded as ``t -> T``.  Use
-    :meth:`PrescribedTimeObserver.gains` for the guarded gains.
-
-    Parameters
-    ----------
-    t : float
-        Time, ``t < T`` (negative t is evaluated by the same formula).
-    n : int
-        System order.
-    T : float
-        Prescribed observer convergence time, > 0.
-    m0 : int
-        Integer >= 1.
-    r : array_like, shape (n,)
-        Hurwitz coefficients (corrected sign, errata 1).
-
-    Returns
-    -------
-    numpy.ndarray, shape (n,)
-        ``g_q = sum_j r_{q-j} C(n-q+j, j) p^(j falling) delta^j``,
-        ``delta = 1 / (T - t) = mu1 / T``, ``p = m0 + n``.
-    """
-    T_v = require_positive(_NAME_T, T)
-    t_v = require_finite("t", t)
-    if not t_v < T_v:
-        raise ValueError(f"t: the raw gains need t < observer.T = {T_v!r}, got {t_v!r}")
-    P = gain_polynomials(n, m0, r)
-    delta = 1.0 / (T_v - t_v)
-    return np.array(_horner_rows(P.tolist(), delta))
-
-
-def frozen_rate_factor(n: int, m0: int) -> float:
-    """Largest zero ``x_max`` of the generalized Laguerre polynomial ``L_n^(m0)``.
-
-    For large ``delta`` the frozen error matrix ``J - g e_1^T`` has the
-    characteristic polynomial ``sum_j C(n, j) p^(j falling) delta^j s^(n-j)
-    + O(delta^(n-1)) = n! delta^n L_n^(m0)(-s / delta) + ...``, so its
-    eigenvalues are ``-delta x_k + O(1)`` with ``x_k`` the (real, positive)
-    zeros of ``L_n^(m0)``.  The fastest frozen rate is ``x_max delta``; with the
-    gains frozen at ``delta = 1 / freeze_before`` an RK4 step ``h`` needs
-    ``h x_max / freeze_before`` well inside RK4's stability interval (2.78),
-    e.g. ``freeze_before >= x_max * h`` (see ``docs/observer.md``).
-
-    Parameters
-    ----------
-    n : int
-        Order, >= 1.
-    m0 : int
-        Integer >= 1.
-
-    Returns
-    -------
-    float
-        ``x_max`` (e.g. 7.236 for n = 2, m0 = 3: ``p + sqrt(p)``, p = 5).
-    """
-    n = require_int_range("n", n, 1)
-    m0 = require_int_range(_NAME_M0, m0, 1)
-    p = m0 + n
-    coeffs = [1.0]
-    for j in range(1, n + 1):
-        falling = 1.0
-        for i in range(j):
-            falling *= float(p - i)
-        coeffs.append(float(math.comb(n, j)) * falling)
-    return float(np.max(np.abs(np.roots(coeffs))))
-
-
-def _delta_overflow_bound(P: np.ndarray) -> float:
-    """Largest delta for which ``sum_j |P_qj| delta^j <= GAIN_MAX`` for every q
-    (sufficient: each of the at most ``n + 1`` terms is <= GAIN_MAX / (n + 1)).
-    """
-    n = P.shape[0]
-    share = GAIN_MAX / (n + 1)
-    bound = math.inf
-    for q in range(n):
-        for j in range(1, q + 2):
-            coef = abs(float(P[q, j]))
-            if coef > 0.0:
-                bound = min(bound, math.exp((math.log(share) - math.log(coef)) / j))
-    return bound
 
 
 # ---------------------------------------------------------------------------
@@ -381,11 +175,12 @@ class PrescribedTimeObserver:
     m0 : int
         Integer >= 1; the error decays like ``mu1^-(m0+1)`` (Lemma 2).
     r : array_like, shape (n,)
-        ``s^n + r_1 s^(n-1) + ... + r_n`` Hurwitz (errata 1).
+        ``s^n + r_1 s^(n-1) + ... + r_n`` Hurwitz
+        (:func:`pt_core.observer_gains.check_gain_params`).
     xhat0 : array_like, shape (n,)
         Initial estimate in x coordinates.
     after_T : {"constant_gains", "open_loop"}
-        Gains from the switch on: ``g = r`` or ``g = 0`` (errata 5).
+        Gains from the switch on: ``g = r`` or ``g = 0``.
     freeze_before : float
         Seconds, ``0 <= freeze_before < T``.  Before the switch the
         time-varying gains are evaluated at ``min(t, T - freeze_before)``.
@@ -408,7 +203,9 @@ class PrescribedTimeObserver:
     T, m0, r, after_T, freeze_before, switch_before, output_hold, substeps
         The validated parameters.
     gain_poly : numpy.ndarray, shape (n, n + 1)
-        :func:`gain_polynomials` (read-only).
+        :func:`pt_core.observer_gains.gain_polynomials` (read-only).
+    schedule : PhaseSchedule
+        The guard with T as the singular time.
     t_switch : float
         ``T - switch_before``: first time of phase ``"after_T"``.
     t_freeze : float
@@ -416,7 +213,8 @@ class PrescribedTimeObserver:
     delta_max : float
         Hard cap on ``delta = 1 / (T - t)``: ``min(MU1_MAX / T, overflow bound)``.
     rate_factor : float
-        :func:`frozen_rate_factor` ``(n, m0)``: the frozen error dynamics at
+        :func:`pt_core.observer_gains.frozen_rate_factor` ``(n, m0)``: the frozen error
+        dynamics at
         ``delta`` have rates up to about ``rate_factor * delta``.
     """
 
@@ -427,16 +225,12 @@ class PrescribedTimeObserver:
                  substeps: int = 1) -> None:
         M, Bxi, Dxi = observer_canonical_form(a, c)
         n = M.shape[0]
-        T_v, m0_v, r_v = _check_gain_params(n, T_SPEC.check(T), m0, r)
+        T_v, m0_v, r_v = check_gain_params(n, T_SPEC.check(T), m0, r)
         xhat0_v = np.array(XHAT0.check(xhat0, n))
         self.after_T: str = AFTER_T.check(after_T)
         self.output_hold: str = OUTPUT_HOLD.check(output_hold)
-        fb = GUARD_FREEZE.check(freeze_before)
-        sb = GUARD_SWITCH.check(switch_before)
-        if not fb < T_v:
-            raise ValueError(f"{_NAME_FREEZE}: must be >= 0 and < observer.T = {T_v!r}, got {fb!r}")
-        if not sb < T_v:
-            raise ValueError(f"{_NAME_SWITCH}: must be >= 0 and < observer.T = {T_v!r}, got {sb!r}")
+        self.schedule = PhaseSchedule(T_v, switch_before, freeze_before, time_name="T")
+        fb, sb = self.schedule.freeze_before, self.schedule.switch_before
         self.substeps: int = SUBSTEPS.check(substeps)
 
         self.n: int = n
@@ -445,12 +239,12 @@ class PrescribedTimeObserver:
         self.p: int = m0_v + n
         self.freeze_before: float = fb
         self.switch_before: float = sb
-        self.t_switch: float = T_v - sb
+        self.t_switch: float = self.schedule.switch_time
         self.t_freeze: float = T_v - fb
 
         Minv = np.linalg.inv(M)
         P = gain_polynomials(n, m0_v, r_v)
-        self.delta_max: float = min(MU1_MAX / T_v, _delta_overflow_bound(P))
+        self.delta_max: float = min(MU1_MAX / T_v, delta_overflow_bound(P))
         self.rate_factor: float = frozen_rate_factor(n, m0_v)
         for arr in (M, Minv, Bxi, Dxi, r_v, P):
             arr.setflags(write=False)
@@ -486,7 +280,7 @@ class PrescribedTimeObserver:
         delta = 1.0 / gap if gap > 0.0 else self.delta_max
         if delta > self.delta_max:
             delta = self.delta_max
-        return _horner_rows(self._P, delta)
+        return horner_rows(self._P, delta)
 
     def gains(self, t: float) -> np.ndarray:
         """Guarded gains ``[g_1, ..., g_n]`` used at time ``t``.
@@ -600,11 +394,11 @@ class PrescribedTimeObserver:
         numpy.ndarray, shape (n,)
             New estimate in x coordinates (:attr:`xhat`).
         """
-        t0 = require_finite("t0", t0)
-        dt = require_nonnegative("dt", dt)
-        u = require_finite("u", u)
-        y0 = require_finite("y0", y0)
-        y1 = require_finite("y1", y1)
+        t0 = _SIGNAL.check(t0, where="t0")
+        dt = _STEP.check(dt)
+        u = _SIGNAL.check(u, where="u")
+        y0 = _SIGNAL.check(y0, where="y0")
+        y1 = _SIGNAL.check(y1, where="y1")
         N = self.substeps
         h = dt / N
         dy = (y1 - y0) if self.output_hold == "linear" else 0.0

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 from .params import ParamSpec
 
 __all__ = ["PHASE_PRESCRIBED", "PHASE_POST", "PHASE_ASYMPTOTIC", "PHASE_NAMES",
-           "MU_HARD_CAP", "PhaseSchedule", "TP", "GUARD_SWITCH", "GUARD_FREEZE", "GUARD_DOC"]
+           "MU_HARD_CAP", "PhaseSchedule", "TP", "GUARD_SWITCH", "GUARD_FREEZE", "GUARD_DOC",
+           "guard_specs"]
 
 PHASE_PRESCRIBED = 0  #: prescribed-time law, t < switch time
 PHASE_POST = 1        #: post-tp law (Remark 3 / Remark 6), t >= switch time
@@ -38,12 +39,26 @@ MU_HARD_CAP = 1e9
 GUARD_DOC = "Guard of the sampled loop near the singular time (see README, 'Guard'): "
 TP = ParamSpec("tp", "double", 6.0, "Prescribed time tp (s since the episode start).",
                lo=0.0, lo_open=True, hi=1e9)
-GUARD_SWITCH = ParamSpec("guard.switch_before", "double", 0.0,
-                         GUARD_DOC + "switch to the post-tp law this many seconds before tp.",
-                         lo=0.0, hi=1e9)
-GUARD_FREEZE = ParamSpec("guard.freeze_before", "double", 0.01,
-                         GUARD_DOC + "evaluate the prescribed-time law at min(t, tp - "
-                         "freeze_before) (caps mu at 1/freeze_before).", lo=0.0, hi=1e9)
+
+
+def guard_specs(switch: str, freeze: str) -> tuple[ParamSpec, ParamSpec]:
+    """``guard.switch_before`` and ``guard.freeze_before`` of a node with a singular time.
+
+    The rule is the same for the controller (tp) and the observer (T): seconds >= 0, and
+    :class:`PhaseSchedule` requires each < the singular time; ``switch`` and ``freeze`` end
+    the descriptions with what the guard does in that node.
+    """
+    return (ParamSpec("guard.switch_before", "double", 0.0, GUARD_DOC + switch,
+                      lo=0.0, hi=1e9),
+            ParamSpec("guard.freeze_before", "double", 0.01, GUARD_DOC + freeze,
+                      lo=0.0, hi=1e9))
+
+
+#: The controller's guard.
+GUARD_SWITCH, GUARD_FREEZE = guard_specs(
+    "switch to the post-tp law this many seconds before tp.",
+    "evaluate the prescribed-time law at min(t, tp - freeze_before) (caps mu at "
+    "1/freeze_before).")
 
 
 @dataclass(frozen=True)
@@ -60,21 +75,26 @@ class PhaseSchedule:
         Freeze mu at its value this many seconds before tp.
     prefix : str
         Parameter namespace for error messages.
+    time_name : str
+        Name of the singular time in error messages (``"T"`` for the observer).
     """
 
     tp: float
     switch_before: float = 0.0
     freeze_before: float = 0.0
     prefix: str = "guard"
+    time_name: str = "tp"
 
     def __post_init__(self) -> None:
-        tp = TP.check(self.tp)
+        tp = TP.check(self.tp, where=self.time_name)
         sb = GUARD_SWITCH.check(self.switch_before, where=f"{self.prefix}.switch_before")
         fb = GUARD_FREEZE.check(self.freeze_before, where=f"{self.prefix}.freeze_before")
         if sb >= tp:
-            raise ValueError(f"{self.prefix}.switch_before: must be < tp = {tp}, got {sb}")
+            raise ValueError(f"{self.prefix}.switch_before: must be < {self.time_name} = {tp}, "
+                             f"got {sb}")
         if fb >= tp:
-            raise ValueError(f"{self.prefix}.freeze_before: must be < tp = {tp}, got {fb}")
+            raise ValueError(f"{self.prefix}.freeze_before: must be < {self.time_name} = {tp}, "
+                             f"got {fb}")
         object.__setattr__(self, "tp", tp)
         object.__setattr__(self, "switch_before", sb)
         object.__setattr__(self, "freeze_before", fb)

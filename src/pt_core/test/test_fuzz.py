@@ -31,7 +31,8 @@ from pt_core.baselines import LinearStateFeedback, Song2017, ntv_linear_limit_ga
 from pt_core.config import build_controller
 from pt_core.hfunc import h_and_dh, h_scalar
 from pt_core.ntv import NTVStateFeedback
-from pt_core.observer import PrescribedTimeObserver, frozen_rate_factor
+from pt_core.observer import PrescribedTimeObserver
+from pt_core.observer_gains import frozen_rate_factor
 from pt_core.nodes import resolve_params
 from pt_core.plant import CanonicalPlant, Disturbance, MeasurementNoise
 from pt_core.smc import PTSlidingMode

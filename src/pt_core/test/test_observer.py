@@ -1,4 +1,6 @@
-"""Tests of pt_core.observer (Section 4.1, eqs. 29-31, Lemma 2, Example 2)."""
+"""Tests of pt_core.observer and pt_core.observer_gains (Section 4.1, eqs. 29-31, Lemma 2,
+Example 2).
+"""
 
 from __future__ import annotations
 
@@ -10,14 +12,8 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from pt_core.observer import (
-    AFTER_T_CHOICES,
-    PrescribedTimeObserver,
-    frozen_rate_factor,
-    gain_polynomials,
-    observer_canonical_form,
-    observer_gains,
-)
+from pt_core.observer import AFTER_T_CHOICES, PrescribedTimeObserver, observer_canonical_form
+from pt_core.observer_gains import frozen_rate_factor, gain_polynomials, observer_gains
 
 
 # ---------------------------------------------------------------------------
