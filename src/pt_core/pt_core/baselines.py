@@ -17,7 +17,7 @@
 
   with m = n + 1 (the paper's exponent 4 for n = 3).  The paper prints
   e = +4 ("printed" reading) and the ratio :math:`\\mu_0^{(k)}/\\mu` (read
-  :math:`\\mu_0^{(k)}/\\mu_0`, errata 7).  We implement e = -m by default
+  :math:`\\mu_0^{(k)}/\\mu_0`: the index of mu is a misprint).  We implement e = -m by default
   ("corrected" reading): then :math:`\\mu_0 v^{-m} = 1` and the closed loop is
   exactly :math:`\\dot s = -k\\mu_0 s` with
   :math:`w_1^{(n-1)} + k_{n-1}w_1^{(n-2)} + \\dots + k_1 w_1 = s`, the
@@ -28,12 +28,13 @@
 
 from __future__ import annotations
 
+import random
 from math import comb
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .control import ControlOutput, LawSpec, check_state_length, check_u_max, saturate
+from .control import Law, LawSpec, log_uniform
 from .jet import chain_function
 from .params import ORDER, ParamSpec, doc_default
 from .schedule import PHASE_ASYMPTOTIC, PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
@@ -70,7 +71,7 @@ def ntv_linear_limit_gains(n: int, k: float) -> np.ndarray:
     return np.array([cf.scalar(0.0, tuple(eye[j]), k, 1.0, 1.0)[1][-1] for j in range(n)])
 
 
-class LinearStateFeedback:
+class LinearStateFeedback(Law):
     """u = -K x (the GUAS baseline of Example 1), no phase switch.
 
     Parameters
@@ -84,23 +85,18 @@ class LinearStateFeedback:
     def __init__(self, gains: Sequence[float], u_max: float = 0.0) -> None:
         self.K = tuple(LINEAR_GAINS.check(gains))
         self.n = ORDER.check(len(self.K), where="linear.gains: length (order n)")
-        self.u_max = check_u_max(u_max)
+        super().__init__(u_max)
 
-    def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
-        """u = -K x."""
-        check_state_length(x, self.n)
-        u_raw = -sum(ki * xi for ki, xi in zip(self.K, x))
-        return ControlOutput(saturate(u_raw, self.u_max), PHASE_ASYMPTOTIC, 0.0, u_raw)
+    def raw(self, t: float, x: Sequence[float]):
+        """u_raw = -K x."""
+        return PHASE_ASYMPTOTIC, 0.0, -sum(ki * xi for ki, xi in zip(self.K, x))
 
-    def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Vectorised u for states of shape (n, N)."""
-        x = np.asarray(x, dtype=float)
-        check_state_length(x, self.n)
-        u = -(np.asarray(self.K) @ x)
-        return np.clip(u, -self.u_max, self.u_max) if self.u_max > 0 else u
+    def raw_batch(self, t: float, x: np.ndarray) -> np.ndarray:
+        """u_raw for states of shape (n, N)."""
+        return -(np.asarray(self.K) @ x)
 
 
-class Song2017:
+class Song2017(Law):
     """Song et al. (2017) linear prescribed-time law, as quoted in Example 1.
 
     Parameters
@@ -134,7 +130,7 @@ class Song2017:
         self.m = self.n + 1
         self.exponent = -self.m if reading == "corrected" else self.m
         self.schedule = PhaseSchedule(tp, switch_before, freeze_before)
-        self.u_max = check_u_max(u_max)
+        super().__init__(u_max)
         # mu0^(j) / mu0 = m (m+1) ... (m+j-1) / (tp - t)^j
         self._rising = [float(np.prod([self.m + i for i in range(j)])) for j in range(self.n + 1)]
 
@@ -153,29 +149,24 @@ class Song2017:
              - self.k * s)
         return u, mu
 
-    def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
-        """u of Song et al. before the switch time, 0 after."""
-        check_state_length(x, self.n)
+    def raw(self, t: float, x: Sequence[float]):
+        """u_raw of Song et al. before the switch time, 0 after."""
         if self.schedule.phase(t) == PHASE_PRESCRIBED:
             u_raw, mu = self._raw(t, [float(v) for v in x])
-            return ControlOutput(saturate(u_raw, self.u_max), PHASE_PRESCRIBED, mu, u_raw)
-        return ControlOutput(0.0, PHASE_POST, 0.0, 0.0)
+            return PHASE_PRESCRIBED, mu, u_raw
+        return PHASE_POST, 0.0, 0.0
 
-    @np.errstate(over="ignore", invalid="ignore")   # inf/nan as the scalar law gives
-    def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Vectorised u for states of shape (n, N)."""
-        x = np.asarray(x, dtype=float)
-        check_state_length(x, self.n)
+    def raw_batch(self, t: float, x: np.ndarray) -> np.ndarray:
+        """u_raw for states of shape (n, N)."""
         if self.schedule.phase(t) != PHASE_PRESCRIBED:
             return np.zeros(x.shape[1:])
-        u, _ = self._raw(t, x)
-        return np.clip(u, -self.u_max, self.u_max) if self.u_max > 0 else u
+        return self._raw(t, x)[0]
 
 
 def _build_linear(p: Mapping[str, Any]) -> LinearStateFeedback:
-    n = p["order"]
-    gains = p["linear.gains"]
-    if list(gains) == [0.0]:
+    n = ORDER.check(p["order"])
+    gains = LINEAR_GAINS.check(p["linear.gains"])
+    if gains == [0.0]:
         gains = ntv_linear_limit_gains(n, p["linear.k"])
     elif len(gains) != n:
         raise ValueError(f"linear.gains: must have length {n} (order n) or be [0.0], "
@@ -190,8 +181,21 @@ def _build_song(p: Mapping[str, Any]) -> Song2017:
                     freeze_before=p["guard.freeze_before"])
 
 
+def _example_linear(n: int, rnd: random.Random) -> dict:
+    if rnd.choice((True, False)):
+        return {"linear.gains": [rnd.uniform(-1e3, 1e3) for _ in range(n)]}
+    return {"linear.k": log_uniform(rnd, 1e-3, 10.0)}
+
+
+def _example_song(n: int, rnd: random.Random) -> dict:
+    return {"song2017.k": log_uniform(rnd, 1e-3, 100.0),
+            "song2017.gains": [rnd.uniform(0.01, 10.0) for _ in range(n - 1)],
+            "song2017.reading": rnd.choice(SONG_READING.choices)}
+
+
 LINEAR_LAW = LawSpec("linear", "u = -Kx, the GUAS baseline of Example 1",
-                     (LINEAR_K, LINEAR_GAINS), _build_linear, has_tp=lambda p: False)
+                     (LINEAR_K, LINEAR_GAINS), _build_linear, example=_example_linear)
 SONG2017_LAW = LawSpec("song2017", "the linear prescribed-time law of Song et al. (2017), "
                        "baseline of Example 1", (SONG_K, SONG_GAINS, SONG_READING),
-                       _build_song, has_tp=lambda p: True, min_order=2)
+                       _build_song, example=_example_song, has_tp=lambda p: True,
+                       min_order=2)

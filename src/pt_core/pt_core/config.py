@@ -62,7 +62,7 @@ def build_controller(p: Mapping[str, Any]) -> Controller:
     ``controller`` node's parameters, on the error of its reference when ``reference.*``
     ask for one (:func:`pt_core.reference.with_reference`).
     """
-    return with_reference(registry.law(p["law"]).build(p), p)
+    return with_reference(registry.law(p["law"]).make(p), p)
 
 
 @dataclass

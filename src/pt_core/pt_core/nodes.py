@@ -23,7 +23,7 @@ from .params import COMMON, ORDER, ParamSpec
 from .registry import LAWS, law
 from .schedule import GUARD_FREEZE, GUARD_SWITCH, TP
 
-__all__ = ["NODES", "node_specs", "resolve_params", "spec_of", "LAW", "FEEDBACK"]
+__all__ = ["NODES", "node_specs", "resolve_params", "law_parameter", "FEEDBACK"]
 
 NODES = ("plant", "observer", "controller")
 STALE_ACTIONS = ("zero", "hold")
@@ -61,10 +61,20 @@ OBSERVER_INPUT_TIMEOUT = ParamSpec(
     "keeps integrating with the last control; 0 = never).", lo=0.0, hi=3600.0)
 
 # -- controller ----------------------------------------------------------------------------
-LAW = ParamSpec("law", "string", "ntv",
-                "Control law: " + " | ".join(f"{name} ({spec.summary})"
-                                             for name, spec in LAWS.items()) + ".",
-                read_only=True, choices=tuple(LAWS))
+#: The default of the controller's ``law`` parameter.
+DEFAULT_LAW = "ntv"
+
+
+def law_parameter() -> ParamSpec:
+    """The controller's ``law`` parameter: its choices and description are the laws of
+    :data:`pt_core.registry.LAWS`, as the table is when called.
+    """
+    return ParamSpec("law", "string", DEFAULT_LAW,
+                     "Control law: " + " | ".join(f"{name} ({spec.summary})"
+                                                  for name, spec in LAWS.items()) + ".",
+                     read_only=True, choices=tuple(LAWS))
+
+
 FEEDBACK = ParamSpec("feedback", "string", "state",
                      "Input topic: state (full state) | state_estimate (Theorem 2, observer).",
                      read_only=True, choices=("state", "state_estimate"))
@@ -81,7 +91,7 @@ _OWN: dict[str, tuple[ParamSpec, ...]] = {
                               LOCKSTEP_TIMEOUT, WAIT_FOR_NODE, PUBLISH_CLOCK)
               + _joint.PLANT_PARAMS,
     "observer": _observer.PARAMS + (OBSERVER_INPUT_TIMEOUT,),
-    "controller": (LAW, FEEDBACK, TP, U_MAX, CONTROLLER_INPUT_TIMEOUT, STALE_ACTION,
+    "controller": (FEEDBACK, TP, U_MAX, CONTROLLER_INPUT_TIMEOUT, STALE_ACTION,
                    GUARD_SWITCH, GUARD_FREEZE) + _reference.PARAMS + _predict.PARAMS,
     # the ros2_control bridge (pt_ros2_control_bridge): not a node of pt-sim's loop
     _joint.BRIDGE: _joint.BRIDGE_PARAMS,
@@ -94,18 +104,10 @@ def node_specs(node: str, law_name: Optional[str] = None) -> tuple[ParamSpec, ..
     """
     if node not in _OWN:
         raise ValueError(f"node: must be one of {list(_OWN)}, got {node!r}")
-    specs = COMMON + _OWN[node]
     if node == "controller":
-        specs += law(law_name or LAW.default).params
-    return specs
-
-
-def spec_of(node: str, name: str, law_name: Optional[str] = None) -> ParamSpec:
-    """The :class:`~pt_core.params.ParamSpec` of ``node``'s parameter ``name``."""
-    for s in node_specs(node, law_name):
-        if s.name == name:
-            return s
-    raise KeyError(f"{node}: no parameter {name!r}")
+        return (COMMON + (law_parameter(),) + _OWN[node]
+                + law(law_name or DEFAULT_LAW).params)
+    return COMMON + _OWN[node]
 
 
 def resolve_params(node: str, values: Mapping[str, Any], ignore_unknown: bool = False,
@@ -136,7 +138,8 @@ def resolve_params(node: str, values: Mapping[str, Any], ignore_unknown: bool = 
     n = ORDER.check(values.get("order", ORDER.default), strict=strict, where=f"{node}.order")
     law_name = None
     if node == "controller":
-        law_name = LAW.check(values.get("law", LAW.default), strict=strict, where="controller.law")
+        law_name = law_parameter().check(values.get("law", DEFAULT_LAW), strict=strict,
+                                         where="controller.law")
         if n < law(law_name).min_order:
             raise ValueError(f"order: law {law_name!r} needs n >= {law(law_name).min_order}, "
                              f"got {n}")

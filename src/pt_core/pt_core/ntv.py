@@ -10,8 +10,8 @@ with :math:`\\mu = 1/(t_p - t)`.  The closed loop is
 
 * r = 0, k > 0: GUAS (near-exponential for small a, b) — :data:`PHASE_ASYMPTOTIC`.
 * r = 1, k > n: PT-GUAS on [0, tp); from the switch time on, the r = 0 law
-  with gain ``k_post`` (Remark 3, which uses k = n + 1 before and 1 after;
-  errata 6: both are parameters here).
+  with gain ``k_post`` (Remark 3 uses k = n + 1 before and 1 after; here both are
+  parameters).
 
 Theorem 2 (eq. 32) is this same law evaluated on the observer's estimate:
 use :class:`NTVStateFeedback` with ``x = xhat``.
@@ -19,11 +19,12 @@ use :class:`NTVStateFeedback` with ``x = xhat``.
 
 from __future__ import annotations
 
+import random
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .control import ControlOutput, LawSpec, check_u_max, saturate
+from .control import Law, LawSpec, log_uniform
 from .hfunc import check_h_params, h_shape_specs
 from .jet import chain_function
 from .params import ORDER, SYSTEM_A, ParamSpec
@@ -43,10 +44,6 @@ ALLOW_LOW_GAIN = ParamSpec("ntv.allow_low_gain", "bool", False,
                            "Accept k <= n with r = 1 (outside Theorem 1).")
 #: The law's parameters, as the controller declares them with ``law: ntv``.
 PARAMS = (R, K, K_POST, H_A, H_B, ALLOW_LOW_GAIN)
-
-#: ``_new_tuple(ControlOutput, (u, phase, mu, u_raw))`` is what the named tuple's generated
-#: ``__new__`` does, at about half its cost: for the per-sample hot path.
-_new_tuple = tuple.__new__
 
 
 def ntv_auxiliary(x: Sequence[float], mu: float, k: float, h_a: float, h_b: float,
@@ -72,7 +69,7 @@ def ntv_auxiliary(x: Sequence[float], mu: float, k: float, h_a: float, h_b: floa
     return chain_function(len(x), r).scalar(mu, tuple(float(v) for v in x), k, h_a, h_b)
 
 
-class NTVStateFeedback:
+class NTVStateFeedback(Law):
     """Theorem 1 law with the Remark 3 phase switch and sampled-data guard.
 
     Parameters
@@ -107,13 +104,13 @@ class NTVStateFeedback:
         self.a = tuple(SYSTEM_A.check(a, self.n))
         self.r = R.check(r)
         self.k = K.check(k)
-        if self.r == 1 and self.k <= self.n and not allow_low_gain:
+        if self.r == 1 and self.k <= self.n and not ALLOW_LOW_GAIN.check(allow_low_gain):
             raise ValueError(
                 f"ntv.k: must be > order n = {self.n} when r = 1 (Theorem 1, 2), got {self.k}"
                 " (set ntv.allow_low_gain to override)")
         self.h_a, self.h_b = check_h_params(h_a, h_b, "ntv")
         self.k_post = K_POST.check(k_post)
-        self.u_max = check_u_max(u_max)
+        super().__init__(u_max)
         self.schedule = PhaseSchedule(tp, switch_before, freeze_before) if self.r == 1 else None
         if self.r == 1 and tp is None:
             raise ValueError("tp: required when ntv.r = 1")
@@ -138,12 +135,12 @@ class NTVStateFeedback:
             return PHASE_PRESCRIBED, mu, self._pre.scalar(mu, x, self.k, self.h_a, self.h_b)
         return PHASE_POST, 0.0, self._post.scalar(0.0, x, self.k_post, self.h_a, self.h_b)
 
-    def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
-        """u = -a.x - phi_n at time t (eq. 9), with the phase switch and guard.
+    def raw(self, t: float, x: Sequence[float]):
+        """Phase, mu and u_raw = -a.x - phi_n at time t (eq. 9), with the phase switch and
+        guard, before u_max.
 
         The hot path of the controller node (its cost: docs/BENCHMARKS.md, "Laws"): the
-        same branches as :meth:`law_parts`, written out, with the switch time read once
-        and the output tuple built directly.
+        same branches as :meth:`law_parts`, written out, with the switch time read once.
         """
         sched = self.schedule
         if sched is None:
@@ -155,9 +152,7 @@ class NTVStateFeedback:
         else:
             phase, mu = PHASE_POST, 0.0
             phi_n = self._post.scalar(0.0, x, self.k_post, self.h_a, self.h_b)[1][-1]
-        u_raw = -phi_n - self._ax(x) if self._has_a else -phi_n
-        u = saturate(u_raw, self.u_max) if self.u_max > 0.0 else u_raw
-        return _new_tuple(ControlOutput, (u, phase, mu, u_raw))
+        return phase, mu, (-phi_n - self._ax(x) if self._has_a else -phi_n)
 
     def error_law(self, tau: float, e: Sequence[float], x: Sequence[float], r_n: float):
         """The law on the error of a reference (:mod:`pt_core.reference`), before u_max.
@@ -170,20 +165,15 @@ class NTVStateFeedback:
         phase, mu, (_, phi, _) = self.law_parts(tau, e)
         return phase, mu, -self._ax(x) + r_n - phi[-1]
 
-    @np.errstate(over="ignore", invalid="ignore")   # inf/nan as the scalar law gives
-    def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Vectorised u for states ``x`` of shape (n, N)."""
-        x = np.asarray(x, dtype=float)
+    def raw_batch(self, t: float, x: np.ndarray) -> np.ndarray:
+        """u_raw for states ``x`` of shape (n, N)."""
         if self.schedule is None:
             _, phi, _ = self._pre.vector(0.0, x, self.k, self.h_a, self.h_b)
         elif self.schedule.phase(t) == PHASE_PRESCRIBED:
             _, phi, _ = self._pre.vector(self.schedule.mu(t), x, self.k, self.h_a, self.h_b)
         else:
             _, phi, _ = self._post.vector(0.0, x, self.k_post, self.h_a, self.h_b)
-        u = -(self._a_arr @ x) - phi[-1]
-        if self.u_max > 0.0:
-            u = np.clip(u, -self.u_max, self.u_max)
-        return u
+        return -(self._a_arr @ x) - phi[-1]
 
 
 def _build(p: Mapping[str, Any]) -> NTVStateFeedback:
@@ -194,5 +184,16 @@ def _build(p: Mapping[str, Any]) -> NTVStateFeedback:
                             freeze_before=p["guard.freeze_before"])
 
 
+def _example(n: int, rnd: random.Random) -> dict:
+    r = rnd.choice((0, 1))
+    k = rnd.uniform(n + 1e-3, 100.0) if r == 1 else log_uniform(rnd, 1e-3, 100.0)
+    h_a = log_uniform(rnd, 1e-3, 1e3)
+    h_b = min(h_a, log_uniform(rnd, 1e-3, 1e3))
+    return {"ntv.r": r, "ntv.k": k, "ntv.h_a": h_a, "ntv.h_b": h_b,
+            "ntv.k_post": log_uniform(rnd, 1e-3, 100.0)}
+
+
 LAW = LawSpec("ntv", "Theorem 1/2: NTV state feedback (r = 1 prescribed time, r = 0 asymptotic)",
-              PARAMS, _build, has_tp=lambda p: p["ntv.r"] == 1)
+              PARAMS, _build, example=_example, has_tp=lambda p: p["ntv.r"] == 1, tracks=True,
+              # phi_n: a polynomial of degree up to n - 1 in x times bounded derivatives of h
+              max_state_exponent=lambda n: 200 // n)

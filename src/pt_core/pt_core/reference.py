@@ -1,4 +1,4 @@
-"""Setpoints and trajectories: the reference r(t) for x1 and the law on the error (issue 11).
+"""Setpoints and trajectories: the reference r(t) for x1 and the law on the error.
 
 For the chain x_i' = x_(i+1), x_n' = a.x + u, a reference r(t) with derivatives
 r', ..., r^(n) gives the error e_i = x_i - r^(i-1) and the law
@@ -13,7 +13,9 @@ regulation loop of the paper, e_n' = -phi_n(e, tau), so every segment reaches e 
 its start + tp as the regulation case does from the shifted initial state e(start).
 The sliding-mode law builds s on e (its bound dbar stays a bound on |F(x, t)|, so it is
 evaluated on x); output feedback runs the same law on xhat - r (the observer does not
-change).  A setpoint is a reference with zero derivatives.
+change).  A setpoint is a reference with zero derivatives.  Only a law whose
+:class:`pt_core.control.LawSpec` says ``tracks`` (a :class:`pt_core.control.TrackingLaw`)
+takes a reference.
 
 Where the segments come from (the latest start wins):
 
@@ -40,11 +42,12 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Optional, Sequence
 
+from . import registry
 from .control import ControlOutput, check_state_length, saturate
 from .params import ParamSpec
 
 __all__ = ["PARAMS", "SETPOINT", "TIMES", "VALUES", "SINE_AMPLITUDE", "SINE_FREQUENCY",
-           "SINE_OFFSET", "SINE_PHASE", "STREAM_GAP", "TRACKING_LAWS", "Segment", "Reference",
+           "SINE_OFFSET", "SINE_PHASE", "STREAM_GAP", "Segment", "Reference",
            "ReferenceStream", "Tracking", "with_reference", "continue_controller",
            "first_sample_at", "stream_labels", "check_reference", "is_trivial",
            "reference_along"]
@@ -76,8 +79,6 @@ STREAM_GAP = ParamSpec("reference.stream_gap", "double", 0.5,
 PARAMS = (SETPOINT, TIMES, VALUES, SINE_AMPLITUDE, SINE_FREQUENCY, SINE_OFFSET, SINE_PHASE,
           STREAM_GAP)
 
-#: Laws that track a reference (the others are asymptotic baselines of the paper's figures).
-TRACKING_LAWS = ("ntv", "smc")
 
 
 def first_sample_at(t: float, rate_hz: Optional[float]) -> float:
@@ -121,9 +122,10 @@ def check_reference(p: Mapping[str, Any]) -> None:
     if p["reference.sine.amplitude"] > 0.0 and (times or p["reference.setpoint"] != 0.0):
         raise ValueError("reference.sine.amplitude: a sine reference excludes reference.times "
                          "and a start-up reference.setpoint (give one source)")
-    if not is_trivial(p) and p["law"] not in TRACKING_LAWS:
+    if not is_trivial(p) and not registry.law(p["law"]).tracks:
+        tracking = [name for name, spec in registry.LAWS.items() if spec.tracks]
         raise ValueError(f"reference: law {p['law']!r} does not track a reference (one of "
-                         f"{list(TRACKING_LAWS)}); leave reference.* at their defaults")
+                         f"{tracking}); leave reference.* at their defaults")
 
 
 def is_trivial(p: Mapping[str, Any]) -> bool:
@@ -286,11 +288,12 @@ class Reference:
 
 
 class Tracking:
-    """A law of :data:`TRACKING_LAWS` on the error e = x - (r, r', .., r^(n-1)), in tau.
+    """A law that tracks (:class:`pt_core.control.TrackingLaw`) on the error
+    e = x - (r, r', .., r^(n-1)), in tau.
 
     Parameters
     ----------
-    law : NTVStateFeedback or PTSlidingMode
+    law : TrackingLaw
         The law as built from the same parameters (its tp, guard, gains, u_max).
     reference : Reference
 
@@ -315,7 +318,9 @@ class Tracking:
         return getattr(self.law, name)
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
-        """u = -a.x + r^(n) - phi_n(e, tau) (NTV); the SMC law with s on e, + r^(n)."""
+        """The law's ``error_law`` at tau, e (NTV: u = -a.x + r^(n) - phi_n(e, tau)), with
+        the actuator limit.
+        """
         check_state_length(x, self.n)
         ref = self.reference
         seg = ref.segment(t)

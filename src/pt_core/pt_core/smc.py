@@ -1,7 +1,7 @@
 """Prescribed-time sliding-mode control: Theorem 3, eqs. (34)-(36), and Remark 6.
 
 For :math:`\\dot x_i = x_{i+1}`, :math:`\\dot x_n = u + F(x, t)` with
-:math:`|F| \\le \\bar d(x)` (errata 9: the bound is on |F|):
+:math:`|F| \\le \\bar d(x)` (the paper writes the bound on F; it must bound |F|):
 
 * before the switch (t < tp):
   :math:`s = x_n + \\phi_{n-1}(x_1..x_{n-1}, t)` (eq. 34, :math:`\\phi_{n-1}` of
@@ -21,17 +21,18 @@ Note: :math:`s = z_n` of the order-n recursion, and the recursion computes
 
 from __future__ import annotations
 
+import random
 from math import comb
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .control import ControlOutput, LawSpec, check_state_length, check_u_max, saturate
+from .control import Law, LawSpec, check_state_length, log_uniform
 from .hfunc import check_h_params, h_and_dh, h_scalar, h_shape_specs
 from .jet import chain_function
 from .params import ORDER, ParamSpec, doc_default
 from .schedule import PHASE_POST, PHASE_PRESCRIBED, PhaseSchedule
-from .validation import require_hurwitz
+from .validation import random_hurwitz, require_hurwitz
 
 __all__ = ["PTSlidingMode", "default_l_gains", "LAW", "PARAMS"]
 
@@ -59,7 +60,7 @@ ALLOW_LOW_GAIN = ParamSpec("smc.allow_low_gain", "bool", False,
 PARAMS = (K, H_A, H_B, DBAR, L, BOUNDARY_LAYER, ALLOW_LOW_GAIN)
 
 
-class PTSlidingMode:
+class PTSlidingMode(Law):
     """Theorem 3 law with the Remark 6 post-tp law.
 
     Parameters
@@ -91,7 +92,7 @@ class PTSlidingMode:
                  allow_low_gain: bool = False) -> None:
         self.n = ORDER.check(n)
         self.k = K.check(k)
-        if self.k <= self.n and not allow_low_gain:
+        if self.k <= self.n and not ALLOW_LOW_GAIN.check(allow_low_gain):
             raise ValueError(f"smc.k: must be > order n = {self.n} (Theorem 3), got {self.k}"
                              " (set smc.allow_low_gain to override)")
         self.h_a, self.h_b = check_h_params(h_a, h_b, "smc")
@@ -100,14 +101,14 @@ class PTSlidingMode:
             raise ValueError(f"smc.dbar: coefficients of dbar = c0 + sum c_i |x_i| must be >= 0,"
                              f" got {c}")
         self.dbar = tuple(c)
-        if l is None or len(l) == 0:
+        if l is None or (isinstance(l, (list, tuple, np.ndarray)) and len(l) == 0):
             l = default_l_gains(self.n)  # noqa: E741 - Remark 6 calls them l
         lv = L.check(l, self.n)
         if self.n > 1:
             require_hurwitz("smc.l", lv[::-1], "l_1 + l_2 s + ... + l_(n-1) s^(n-2) + s^(n-1)")
         self.l = tuple(lv)
         self.boundary_layer = BOUNDARY_LAYER.check(boundary_layer)
-        self.u_max = check_u_max(u_max)
+        super().__init__(u_max)
         self.schedule = PhaseSchedule(tp, switch_before, freeze_before)
         self._chain = chain_function(self.n, 1)
 
@@ -130,11 +131,9 @@ class PTSlidingMode:
             return z[-1]
         return x[-1] + sum(li * xi for li, xi in zip(self.l, x))
 
-    def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
-        """u of eq. (36) before the switch, Remark 6 after."""
-        check_state_length(x, self.n)
-        phase, mu, u_raw = self._law(t, x, self.bound(x))
-        return ControlOutput(saturate(u_raw, self.u_max), phase, mu, u_raw)
+    def raw(self, t: float, x: Sequence[float]):
+        """Phase, mu and u_raw of eq. (36) before the switch, Remark 6 after."""
+        return self._law(t, x, self.bound(x))
 
     def _law(self, t: float, x: Sequence[float], dbar: float):
         """Phase, mu and u_raw of eq. (36) / Remark 6 with s built on x, bound dbar."""
@@ -162,11 +161,8 @@ class PTSlidingMode:
         phase, mu, u_raw = self._law(tau, e, self.bound(x))
         return phase, mu, u_raw + r_n
 
-    @np.errstate(over="ignore", invalid="ignore")   # inf/nan as the scalar law gives
-    def compute_batch(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Vectorised u for states ``x`` of shape (n, N)."""
-        x = np.asarray(x, dtype=float)
-        check_state_length(x, self.n)
+    def raw_batch(self, t: float, x: np.ndarray) -> np.ndarray:
+        """u_raw for states ``x`` of shape (n, N)."""
         c = np.asarray(self.dbar)
         dbar = c[0] + c[1:] @ np.abs(x)
         l = np.asarray(self.l)  # noqa: E741 - Remark 6 calls them l
@@ -179,10 +175,7 @@ class PTSlidingMode:
             s = x[-1] + l @ x[:-1]
             rest = -(l @ x[1:])
         sg = np.clip(s / self.boundary_layer, -1, 1) if self.boundary_layer > 0 else np.sign(s)
-        u = -dbar * sg + rest
-        if self.u_max > 0.0:
-            u = np.clip(u, -self.u_max, self.u_max)
-        return u
+        return -dbar * sg + rest
 
 
 def _build(p: Mapping[str, Any]) -> PTSlidingMode:
@@ -193,5 +186,18 @@ def _build(p: Mapping[str, Any]) -> PTSlidingMode:
                          freeze_before=p["guard.freeze_before"])
 
 
+def _example(n: int, rnd: random.Random) -> dict:
+    k = rnd.uniform(n + 1e-3, 100.0)
+    h_a = log_uniform(rnd, 1e-3, 1e3)
+    h_b = min(h_a, log_uniform(rnd, 1e-3, 1e3))
+    return {"smc.k": k, "smc.h_a": h_a, "smc.h_b": h_b,
+            "smc.dbar": [rnd.uniform(0.0, 10.0) for _ in range(n + 1)],
+            # l_1 + l_2 s + ... + s^(n-1): ascending order
+            "smc.l": random_hurwitz(rnd, n - 1)[::-1],
+            "smc.boundary_layer": rnd.choice((0.0, rnd.uniform(1e-4, 1.0)))}
+
+
 LAW = LawSpec("smc", "Theorem 3: prescribed-time sliding mode, Remark 6 after tp", PARAMS,
-              _build, has_tp=lambda p: True)
+              _build, example=_example, has_tp=lambda p: True, tracks=True,
+              # the same chain as the NTV law: phi_(n-1) of degree up to n - 2 in x
+              max_state_exponent=lambda n: 200 // n)

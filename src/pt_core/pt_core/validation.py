@@ -85,5 +85,7 @@ def random_hurwitz(rnd: random.Random, m: int) -> list[float]:
     """``[c_1, ..., c_m]`` of a Hurwitz polynomial with real roots drawn in [-10, -0.1]
     (for a law's :attr:`pt_core.control.LawSpec.example`).
     """
+    if m == 0:
+        return []
     roots = [rnd.uniform(0.1, 10.0) for _ in range(m)]
     return [float(c) for c in np.poly([-r for r in roots])[1:]]

@@ -3,6 +3,8 @@
 * paths of the shipped ROS parameter files (``src/pt_bringup/config``);
 * fixed seeds (every random draw in the suite is reproducible);
 * ``make_cfg``: build a state-feedback :class:`ClosedLoopConfig` in code;
+* ``law_params``: the parameters of any law of the registry, drawn from its
+  :attr:`~pt_core.control.LawSpec.example` (the fuzz and guard tests loop over the registry);
 * ``mp_ref``: an independent high-precision (mpmath) evaluation of the
   recursion (7)-(8) of Theorem 1 by nested central differences along the
   polynomial flow of the chain of integrators.  It shares no code with
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import os
+import random
 from pathlib import Path
 
 import mpmath
@@ -99,6 +102,37 @@ def make_cfg():
 @pytest.fixture(scope="session")
 def rate_variant():
     return with_rate
+
+
+# --------------------------------------------------------------------------- laws
+
+def draw_law_params(name: str, n: int, rnd: random.Random, **fixed) -> dict:
+    """The controller's resolved parameters for the law ``name`` of the registry at order n.
+
+    The law's own parameters come from its :attr:`~pt_core.control.LawSpec.example`; tp
+    (0.1-100 s), u_max (0 or 1e-3-1e3), the guard (each 0 or up to tp / 2) and system.a
+    (entries in [-10, 10]) are drawn here for every law alike; ``fixed`` (dotted names as
+    keywords through a dict) is applied last.
+    """
+    from pt_core.control import log_uniform
+    from pt_core.nodes import resolve_params
+    from pt_core.registry import law
+
+    tp = fixed.get("tp", log_uniform(rnd, 0.1, 100.0))
+    p = {"law": name, "order": n, "tp": tp,
+         "system.a": [rnd.uniform(-10.0, 10.0) for _ in range(n)],
+         "u_max": rnd.choice((0.0, log_uniform(rnd, 1e-3, 1e3))),
+         "guard.freeze_before": rnd.choice((0.0, rnd.uniform(1e-6, 0.5) * tp)),
+         "guard.switch_before": rnd.choice((0.0, rnd.uniform(1e-6, 0.5) * tp))}
+    p.update(law(name).example(n, rnd))
+    p.update(fixed)
+    return resolve_params("controller", p)
+
+
+@pytest.fixture(scope="session")
+def law_params():
+    """``law_params(name, n, rnd, **fixed)`` -> :func:`draw_law_params`."""
+    return draw_law_params
 
 
 # --------------------------------------------------------------------------- mpmath reference

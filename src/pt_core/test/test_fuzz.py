@@ -1,41 +1,43 @@
-"""Property-based fuzzing of pt_core's public API (issue: reliability).
+"""Property-based fuzzing of pt_core's public API.
 
 Random orders 1..8, gains, shapes of h, states over 300+ decades of magnitude and sample
-times around the singular time tp (just below, at, after, +-inf, 1e9), for every law (NTV
-r = 0 and 1, sliding mode, linear, Song 2017), the observer step, the plant step and h:
+times around the singular time tp (just below, at, after, +-inf, 1e9), for every law of the
+registry (each drawn from its ``LawSpec.example``, with tp, u_max, the guard and system.a),
+the observer step, the plant step and h:
 
 * valid input never gives a non-finite output;
 * invalid input (configuration values of any type, states of the wrong length, NaN) raises
   nothing but ``ValueError``.
 
-"Valid" is the documented domain: parameters that the constructors accept, states with
-|x_i| <= 10^(200/n) for the bounded-h laws (NTV, SMC: phi_n is a polynomial of degree up to
-n - 1 in x times bounded derivatives of h, so the true value of u itself exceeds 1e308 beyond
-that, e.g. x2 = -1e62 at n = 6 gives u = -inf) and |x_i| <= 1e6 for the linear laws (their
-u grows like mu^n |x|; a sampled loop never reaches such states), for the observer step
-|u|, |y| <= 1e6 with the guard that README and docs/observer.md require
-(``freeze_before >= rate_factor * dt / substeps``); for the plant step |x|, |u| <= 1e6,
-|a_i| <= 10, dt <= 0.01.  Derandomized, so every run draws the same examples.
+"Valid" is the documented domain: parameters that the laws' builders accept, states with
+|x_i| <= 10^e, e = ``LawSpec.max_state_exponent(n)`` (the bounded-h laws NTV and SMC:
+200 / n, since phi_n is a polynomial of degree up to n - 1 in x times bounded derivatives of
+h, so the true value of u itself exceeds 1e308 beyond that, e.g. x2 = -1e62 at n = 6 gives
+u = -inf; the linear laws: 6, their u grows like mu^n |x| and a sampled loop never reaches
+such states), for the observer step |u|, |y| <= 1e6 with the guard that README and
+docs/observer.md require (``freeze_before >= rate_factor * dt / substeps``); for the plant
+step |x|, |u| <= 1e6, |a_i| <= 10, dt <= 0.01.  Derandomized, so every run draws the same
+examples.
 """
 
 from __future__ import annotations
 
 import math
+import random
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from pt_core.baselines import LinearStateFeedback, Song2017, ntv_linear_limit_gains
+from pt_core.baselines import ntv_linear_limit_gains
 from pt_core.config import build_controller
 from pt_core.hfunc import h_and_dh, h_scalar
-from pt_core.ntv import NTVStateFeedback
+from pt_core.nodes import node_specs, resolve_params
 from pt_core.observer import PrescribedTimeObserver
 from pt_core.observer_gains import frozen_rate_factor
-from pt_core.nodes import resolve_params
 from pt_core.plant import CanonicalPlant, Disturbance, MeasurementNoise
-from pt_core.smc import PTSlidingMode
+from pt_core.registry import law, law_names
 
 FUZZ = settings(max_examples=300, deadline=None, database=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
@@ -83,112 +85,36 @@ def h_shape(draw):
     return a, b
 
 
-@st.composite
-def guard(draw, tp: float):
-    fb = draw(st.one_of(st.just(0.0), st.floats(1e-6, 0.5).map(lambda f: f * tp)))
-    sb = draw(st.one_of(st.just(0.0), st.floats(1e-6, 0.5).map(lambda f: f * tp)))
-    return {"freeze_before": fb, "switch_before": sb}
+def randoms():
+    """A :class:`random.Random` whose every draw Hypothesis makes (and shrinks)."""
+    return st.randoms(use_true_random=False)
 
 
-@st.composite
-def ntv_laws(draw):
-    n = draw(orders)
-    r = draw(st.sampled_from([0, 1]))
-    tp = draw(log_uniform(0.1, 100.0))
-    k = draw(st.floats(n + 1e-3, 100.0) if r == 1 else log_uniform(1e-3, 100.0))
-    ha, hb = draw(h_shape())
-    return NTVStateFeedback(n, draw(st.lists(st.floats(-10, 10), min_size=n, max_size=n)), k,
-                            ha, hb, r=r, tp=tp, k_post=draw(log_uniform(1e-3, 100.0)),
-                            u_max=draw(st.one_of(st.just(0.0), log_uniform(1e-3, 1e3))),
-                            **draw(guard(tp))), tp
+def _law_order(data, name: str) -> int:
+    return data.draw(st.integers(max(1, law(name).min_order), 8))
 
 
-@st.composite
-def smc_laws(draw):
-    n = draw(orders)
-    tp = draw(log_uniform(0.1, 100.0))
-    ha, hb = draw(h_shape())
-    return PTSlidingMode(n, tp, draw(st.floats(n + 1e-3, 100.0)), ha, hb,
-                         draw(st.lists(st.floats(0.0, 10.0), min_size=n + 1, max_size=n + 1)),
-                         # l_1 + l_2 s + ... + s^(n-1): ascending order
-                         draw(hurwitz(n - 1))[::-1] if n > 1 else [],
-                         boundary_layer=draw(st.one_of(st.just(0.0), st.floats(1e-4, 1.0))),
-                         u_max=draw(st.one_of(st.just(0.0), log_uniform(1e-3, 1e3))),
-                         **draw(guard(tp))), tp
-
-
-@st.composite
-def linear_laws(draw):
-    n = draw(orders)
-    gains = draw(st.one_of(
-        st.lists(st.floats(-1e3, 1e3), min_size=n, max_size=n),
-        log_uniform(1e-3, 10.0).map(lambda k: ntv_linear_limit_gains(n, k).tolist())))
-    return LinearStateFeedback(gains, u_max=draw(st.one_of(st.just(0.0),
-                                                           log_uniform(1e-3, 1e3)))), 1.0
-
-
-@st.composite
-def song_laws(draw):
-    n = draw(st.integers(2, 8))
-    tp = draw(log_uniform(0.1, 100.0))
-    return Song2017(n, tp, draw(log_uniform(1e-3, 100.0)),
-                    draw(st.lists(st.floats(0.01, 10.0), min_size=n - 1, max_size=n - 1)),
-                    reading=draw(st.sampled_from(["corrected", "printed"])),
-                    u_max=draw(st.one_of(st.just(0.0), log_uniform(1e-3, 1e3))),
-                    **draw(guard(tp))), tp
-
-
-def _check_law(data, law_and_tp, max_exp: int | None) -> None:
-    """``max_exp`` None: |x_i| <= 10^(200 / n) (see the module docstring)."""
-    law, tp = law_and_tp
-    x = data.draw(states(law.n, max_exp if max_exp is not None else 200 // law.n))
+def _check_law(data, ctrl, tp: float, max_exp: int) -> None:
+    """u finite at any time around tp for states with |x_i| <= 10^max_exp."""
+    x = data.draw(states(ctrl.n, max_exp))
     for t in data.draw(st.lists(times(tp), min_size=1, max_size=6)):
-        out = law.compute(t, x)
+        out = ctrl.compute(t, x)
         assert all(math.isfinite(v) for v in out), (t, x, out)
         assert out.phase in (0, 1, 2)
-        if law.u_max > 0.0:
-            assert abs(out.u) <= law.u_max and out.saturated == (abs(out.u_raw) > law.u_max)
-        ub = law.compute_batch(t, np.array(x, dtype=float).reshape(-1, 1))
+        if ctrl.u_max > 0.0:
+            assert abs(out.u) <= ctrl.u_max and out.saturated == (abs(out.u_raw) > ctrl.u_max)
+        ub = ctrl.compute_batch(t, np.array(x, dtype=float).reshape(-1, 1))
         assert np.all(np.isfinite(ub)), (t, x, ub)
 
 
+@pytest.mark.parametrize("name", law_names())
 @FUZZ
-@given(st.data(), ntv_laws())
-def test_ntv_law_finite_for_any_state_and_time(data, law):
-    _check_law(data, law, None)
-
-
-@FUZZ
-@given(st.data(), smc_laws())
-def test_sliding_mode_law_finite_for_any_state_and_time(data, law):
-    _check_law(data, law, None)
-
-
-@FUZZ
-@given(st.data(), linear_laws())
-def test_linear_law_finite_for_any_state(data, law):
-    _check_law(data, law, 6)
-
-
-@FUZZ
-@given(st.data(), song_laws())
-def test_song2017_law_finite_for_any_state_and_time(data, law):
-    _check_law(data, law, 6)
-
-
-@FUZZ
-@given(st.data(), st.sampled_from(["ntv", "smc", "linear", "song2017"]), orders)
-def test_built_controllers_finite_around_tp(data, law, n):
-    """The controllers the nodes build (default parameters of each law, the shipped guard)."""
-    assume(law != "song2017" or n >= 2)
-    tp = data.draw(log_uniform(0.1, 100.0))
-    p = {"order": n, "law": law, "tp": tp, "guard.freeze_before": 0.0}
-    if law in ("ntv", "smc"):
-        p[f"{law}.k"] = float(n + 1)
-    ctrl = build_controller(resolve_params("controller", p))
-    x = data.draw(states(n, 6))
-    for t in data.draw(st.lists(times(tp), min_size=1, max_size=6)):
-        assert all(math.isfinite(v) for v in ctrl.compute(t, x))
+@given(data=st.data())
+def test_every_law_finite_for_any_state_and_time(name, data, law_params):
+    """Each law as the controller builds it, from its example parameters, around tp."""
+    n = _law_order(data, name)
+    p = law_params(name, n, data.draw(randoms()))
+    _check_law(data, build_controller(p), p["tp"], law(name).max_state_exponent(n))
 
 
 # -- observer and plant ---------------------------------------------------------------------
@@ -282,24 +208,30 @@ def _only_value_error(fn, *args, **kwargs):
         return None
 
 
+def _law_arguments(name: str) -> list[str]:
+    """The parameters a law's builder reads: the common ones, tp, u_max, the guard, its own."""
+    return ["order", "system.a", "tp", "u_max", "guard.freeze_before",
+            "guard.switch_before"] + [s.name for s in law(name).params]
+
+
+@pytest.mark.parametrize("name", law_names())
+@FUZZ
+@given(data=st.data())
+def test_law_builders_raise_only_value_error(name, data, law_params):
+    """Straight to ``LawSpec.build`` (no file check in front): any of its values replaced
+    by junk of any type, the law's class refuses it with ``ValueError`` only.
+    """
+    p = dict(law_params(name, 3 if law(name).min_order <= 3 else law(name).min_order,
+                        data.draw(randoms())))
+    for key in _law_arguments(name):
+        p[key] = data.draw(_maybe(p[key]))
+    _only_value_error(law(name).build, p)
+
+
 @FUZZ
 @given(st.data())
-def test_law_constructors_raise_only_value_error(data):
-    d = data.draw
-    n = 3
-    _only_value_error(NTVStateFeedback, d(_maybe(n)), d(_maybe([0.0] * n)), d(_maybe(6.0)),
-                      d(_maybe(1.0)), d(_maybe(1.0)), r=d(_maybe(1)), tp=d(_maybe(6.0)),
-                      k_post=d(_maybe(1.0)), switch_before=d(_maybe(0.0)),
-                      freeze_before=d(_maybe(0.01)), u_max=d(_maybe(0.0)))
-    _only_value_error(PTSlidingMode, d(_maybe(n)), d(_maybe(2.0)), d(_maybe(4.0)),
-                      d(_maybe(1.0)), d(_maybe(1.0)), d(_maybe([0.1] * (n + 1))),
-                      d(_maybe([2.0, 1.0])), boundary_layer=d(_maybe(0.0)),
-                      u_max=d(_maybe(0.0)), freeze_before=d(_maybe(0.0)))
-    _only_value_error(LinearStateFeedback, d(_maybe([1.0, 2.0, 3.0])), u_max=d(_maybe(0.0)))
-    _only_value_error(Song2017, d(_maybe(n)), d(_maybe(6.2)), d(_maybe(1.0)),
-                      d(_maybe([0.6, 0.6])), reading=d(_maybe("corrected")),
-                      freeze_before=d(_maybe(1.0)))
-    _only_value_error(ntv_linear_limit_gains, d(_maybe(n)), d(_maybe(0.5)))
+def test_linear_limit_gains_raise_only_value_error(data):
+    _only_value_error(ntv_linear_limit_gains, data.draw(_maybe(3)), data.draw(_maybe(0.5)))
 
 
 @FUZZ
@@ -319,59 +251,60 @@ def test_observer_and_plant_constructors_raise_only_value_error(data):
                       d(_maybe(0.0)), d(_maybe(0.1)), d(_maybe(1)))
 
 
+@pytest.mark.parametrize("name", law_names())
 @FUZZ
-@given(st.dictionaries(st.sampled_from(["order", "law", "tp", "u_max", "ntv.k", "ntv.r",
-                                        "ntv.h_a", "ntv.h_b", "smc.dbar", "smc.l",
-                                        "linear.gains", "song2017.gains",
-                                        "guard.freeze_before", "guard.switch_before",
-                                        "system.a"]), junk, max_size=4))
-def test_build_controller_from_any_parameters_raises_only_value_error(overrides):
-    law = _only_value_error(lambda: build_controller(resolve_params("controller", overrides)))
-    if law is not None:
-        out = law.compute(1.0, [0.1] * law.n)
-        assert all(math.isfinite(v) for v in out)
+@given(data=st.data())
+def test_build_controller_from_any_parameters_raises_only_value_error(name, data):
+    """A parameter file's values of any type for any of the law's parameters: the file
+    check and the builder raise ``ValueError`` only; what they accept computes.
+    """
+    names = sorted(s.name for s in node_specs("controller", name))
+    overrides = data.draw(st.dictionaries(st.sampled_from(names), junk, max_size=4))
+    ctrl = _only_value_error(lambda: build_controller(resolve_params(
+        "controller", {"law": name, **overrides})))
+    if ctrl is not None:
+        _only_value_error(ctrl.compute, 1.0, [0.1] * ctrl.n)
 
 
-def _bad_state_laws(n: int) -> dict:
-    return {"ntv1": lambda: NTVStateFeedback(n, [0.0] * n, 6.0, 1.0, 1.0, tp=6.0),
-            "ntv0": lambda: NTVStateFeedback(n, [0.0] * n, 0.5, 1.0, 1.0, r=0),
-            "smc": lambda: PTSlidingMode(n, 6.0, 4.0, 1.0, 1.0, [0.1] * (n + 1)),
-            "linear": lambda: LinearStateFeedback([1.0, 2.0, 3.0]),
-            "song2017": lambda: Song2017(n, 6.0, 1.0, [0.6, 0.6])}
-
-
+@pytest.mark.parametrize("name", law_names())
 @FUZZ
-@given(st.data(), st.sampled_from(["ntv1", "ntv0", "smc", "linear", "song2017"]))
-def test_compute_with_a_bad_state_raises_only_value_error(data, which):
+@given(data=st.data())
+def test_compute_with_a_bad_state_raises_only_value_error(name, data, law_params):
     """Wrong length, NaN, Inf in x, NaN t: ValueError or some output, never another error."""
-    n = 3
-    law = _bad_state_laws(n)[which]()
+    n = max(3, law(name).min_order)
+    ctrl = build_controller(law_params(name, n, data.draw(randoms()), tp=6.0))
     x = data.draw(st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=6))
     t = data.draw(st.one_of(times(6.0), st.just(math.nan)))
-    for call in (lambda: law.compute(t, x),
-                 lambda: law.compute_batch(t, np.array(x, dtype=float).reshape(-1, 1))):
+    for call in (lambda: ctrl.compute(t, x),
+                 lambda: ctrl.compute_batch(t, np.array(x, dtype=float).reshape(-1, 1))):
         try:
             call()
         except ValueError:
             pass
     if len(x) != n:          # a wrong length is always reported
         with pytest.raises(ValueError):
-            law.compute(t, x)
+            ctrl.compute(t, x)
 
 
 @pytest.mark.filterwarnings("error::RuntimeWarning")   # also those of generated code
-@pytest.mark.parametrize("which", ["ntv1", "ntv0", "smc", "linear", "song2017"])
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("name", law_names())
 @pytest.mark.parametrize("x", [[0.0, 0.0, 1.3871089003567252e269], [1e300, -1e300, 1e300],
                                [math.inf, 0.0, math.nan]])
-def test_a_huge_state_just_before_tp_gives_the_same_output_in_batch(which, x):
-    """Found by the fuzz test above in runs of the whole suite: the batch Song 2017 law
-    warned (an error here) on overflow where the scalar law returns -inf, and the batch NTV
-    chain warned too.  Both forms give the same u, finite or not, and no warning.
+def test_a_huge_state_just_before_tp_gives_the_same_output_in_batch(name, seed, x, law_params):
+    """A huge state just before tp (where the batch Song 2017 law once warned on overflow,
+    an error here, while the scalar law returned -inf, and the batch NTV chain warned too):
+    both forms give the same u, finite or not, and no warning; each law at order 3 (or its
+    smallest, x padded with zeros) from eight of its examples, without u_max or guard.
     """
-    law = _bad_state_laws(3)[which]()
+    n = max(3, law(name).min_order)
+    x = x + [0.0] * (n - 3)
+    ctrl = build_controller(law_params(name, n, random.Random(seed), tp=6.0, u_max=0.0,
+                                       **{"guard.freeze_before": 0.0,
+                                          "guard.switch_before": 0.0}))
     t = 5.999999999999999
-    u = law.compute(t, x).u
-    ub = float(law.compute_batch(t, np.array(x).reshape(-1, 1))[0])
+    u = ctrl.compute(t, x).u
+    ub = float(ctrl.compute_batch(t, np.array(x).reshape(-1, 1))[0])
     assert ub == u or (math.isnan(u) and math.isnan(ub)), (u, ub)
 
 

@@ -8,23 +8,26 @@
   the sample period (zero-order hold), and its Richardson extrapolation agrees
   with the reference to 1e-6;
 * law structure (u = -a.x - phi_n, Remark 3 post-tp law, batch = scalar,
-  actuator limit) and the guard of every law near the singular time.
+  actuator limit) and the guard of every law of the registry with a tp near the singular
+  time (each from its examples).
 """
 
 from __future__ import annotations
 
 import math
+import random
 
 import numpy as np
 import pytest
 
-from pt_core.baselines import Song2017
+from pt_core.config import build_controller
 from pt_core.jet import chain_function
+from pt_core.nodes import resolve_params
 from pt_core.ntv import NTVStateFeedback
+from pt_core.registry import LAWS
 from pt_core.schedule import (MU_HARD_CAP, PHASE_ASYMPTOTIC, PHASE_POST, PHASE_PRESCRIBED,
                               PhaseSchedule)
 from pt_core.simulate import simulate_continuous, simulate_sampled
-from pt_core.smc import PTSlidingMode
 
 TP = 5.0
 
@@ -198,25 +201,33 @@ def test_low_gain_rule():
 
 # --------------------------------------------------------------------------- guard
 
-def _laws(sb, fb, tp=2.0):
-    return {
-        "ntv": NTVStateFeedback(3, [0.1, 0.0, -0.2], 6.0, 1.0, 1.0, r=1, tp=tp,
-                                switch_before=sb, freeze_before=fb),
-        "smc": PTSlidingMode(2, tp, 3.0, 1.0, 1.0, [0.03, 0.03, 0.0], [1.0],
-                             switch_before=sb, freeze_before=fb),
-        "song2017": Song2017(3, tp, 1.0, [0.6, 0.6], switch_before=sb, freeze_before=fb),
-    }
+#: The laws of the registry whose defaults have a tp (each is tested from its examples).
+TIMED = [name for name, spec in LAWS.items()
+         if spec.has_tp(resolve_params("controller", {"law": name}))]
+
+
+def _timed_law(law_params, name: str, sb: float, fb: float, seed: int, tp: float = 2.0):
+    """Law ``name`` at order 3 (or its smallest) from the first of its examples drawn with
+    seeds ``seed``, ``seed + 1``, ... that has a tp, with this tp and guard.
+    """
+    spec = LAWS[name]
+    for i in range(100):
+        p = law_params(name, max(3, spec.min_order), random.Random(seed + i), tp=tp,
+                            **{"guard.switch_before": sb, "guard.freeze_before": fb})
+        if spec.has_tp(p):
+            return build_controller(p)
+    raise AssertionError(f"no example of law {name!r} with a tp in 100 draws")
 
 
 GUARDS = [(0.0, 0.0), (0.0, 0.01), (0.005, 0.0), (0.005, 0.01), (0.01, 0.005)]
 
 
 @pytest.mark.parametrize("sb,fb", GUARDS)
-@pytest.mark.parametrize("law_name", ["ntv", "smc", "song2017"])
-def test_guard_finite_everywhere(law_name, sb, fb, seed):
+@pytest.mark.parametrize("law_name", TIMED)
+def test_guard_finite_everywhere(law_name, sb, fb, seed, law_params):
     """compute() is finite at and around the singular time, long after and before 0."""
     tp = 2.0
-    law = _laws(sb, fb, tp)[law_name]
+    law = _timed_law(law_params, law_name, sb, fb, seed, tp)
     rng = np.random.default_rng(seed)
     n = law.n
     states = [tuple(rng.uniform(-1, 1, n)), tuple([1e-3] * n), tuple([0.0] * n),
@@ -235,13 +246,13 @@ def test_guard_finite_everywhere(law_name, sb, fb, seed):
                 assert out.mu <= MU_HARD_CAP
 
 
-@pytest.mark.parametrize("law_name", ["ntv", "smc", "song2017"])
-def test_guard_switch_time_and_freeze(law_name, seed):
+@pytest.mark.parametrize("law_name", TIMED)
+def test_guard_switch_time_and_freeze(law_name, seed, law_params):
     """Phase switches exactly at tp - switch_before; mu is 1/(tp - t) until tp - freeze_before,
     then capped at 1/freeze_before, and the law is then evaluated as at tp - freeze_before.
     """
     tp, sb, fb = 2.0, 0.004, 0.02
-    law = _laws(sb, fb, tp)[law_name]
+    law = _timed_law(law_params, law_name, sb, fb, seed, tp)
     x = tuple(np.random.default_rng(seed).uniform(-0.1, 0.1, law.n))
     ts = tp - sb
     assert law.compute(ts - 1e-12, x).phase == PHASE_PRESCRIBED

@@ -10,15 +10,18 @@ parameter).
 from __future__ import annotations
 
 import math
+import random
+import re
 
 import pytest
 
 from pt_core import observer, plant
 from pt_core.config import build_controller, build_observer, build_plant
 from pt_core.control import LawSpec
-from pt_core.nodes import node_specs, resolve_params
+from pt_core.nodes import law_parameter, node_specs, resolve_params
 from pt_core.params import ParamSpec
 from pt_core.registry import LAWS, law, law_names
+from pt_core.schedule import PhaseSchedule
 
 
 def _outside(spec: ParamSpec) -> list:
@@ -48,27 +51,44 @@ def _outside(spec: ParamSpec) -> list:
 
 
 def test_registry_lists_every_law_once_with_its_own_parameters():
-    assert law_names() == ("ntv", "smc", "linear", "song2017")
+    assert law_names() == tuple(LAWS) and law_parameter().choices == law_names()
     seen = set()
     for name, spec in LAWS.items():
         assert isinstance(spec, LawSpec) and spec.name == name and spec.summary
+        assert f"{name} ({spec.summary})" in law_parameter().description
         prefix = {s.name.split(".")[0] for s in spec.params}
         assert prefix == {name}, f"{name}'s parameters must be named {name}.*"
         assert not (seen & {s.name for s in spec.params})
         seen |= {s.name for s in spec.params}
-    with pytest.raises(ValueError, match=r"law: must be one of \['ntv', 'smc', 'linear', "
-                                         r"'song2017'\], got 'pid'"):
+    with pytest.raises(ValueError, match=re.escape(f"law: must be one of {list(LAWS)}, "
+                                                   f"got 'pid'")):
         law("pid")
 
 
 @pytest.mark.parametrize("name", list(LAWS))
-def test_each_law_builds_from_its_defaults_and_says_whether_it_has_tp(name):
+def test_each_law_builds_from_its_defaults(name):
     p = resolve_params("controller", {"law": name})
     ctrl = build_controller(p)
     assert ctrl.n == 3 and all(math.isfinite(v) for v in ctrl.compute(1.0, [0.1, 0.2, 0.3]))
-    assert LAWS[name].has_tp(p) == (name in ("ntv", "smc", "song2017"))
-    if name == "ntv":
-        assert not LAWS[name].has_tp(resolve_params("controller", {"ntv.r": 0, "ntv.k": 0.5}))
+
+
+@pytest.mark.parametrize("name", list(LAWS))
+def test_each_law_is_what_its_spec_says(name, law_params, seed):
+    """Over 20 of its examples: has_tp exactly when the law has a PhaseSchedule, tracks
+    exactly when it has an error_law.
+    """
+    spec = LAWS[name]
+    for i in range(20):
+        n = max(spec.min_order, 1 + i % 5)
+        p = law_params(name, n, random.Random(seed + i))
+        ctrl = spec.build(p)
+        assert ctrl.n == n
+        assert spec.has_tp(p) == isinstance(ctrl.schedule, PhaseSchedule), p
+        if spec.has_tp(p):
+            assert (ctrl.schedule.tp, ctrl.schedule.switch_before,
+                    ctrl.schedule.freeze_before) == (p["tp"], p["guard.switch_before"],
+                                                     p["guard.freeze_before"])
+        assert spec.tracks == callable(getattr(ctrl, "error_law", None))
 
 
 def _controller_cases():

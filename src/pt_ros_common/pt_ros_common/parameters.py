@@ -30,7 +30,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from pt_core.nodes import LAW, node_specs, resolve_params
+from pt_core.nodes import law_parameter, node_specs, resolve_params
 from pt_core.params import ORDER, ParamSpec
 
 from .deployment import SPECS as DEPLOYMENT_SPECS
@@ -130,7 +130,7 @@ class NodeParameters:
         for name in overrides:
             node.undeclare_parameter(name)
         n = self._declare(ORDER, overrides)
-        law = self._declare(LAW, overrides, n) if kind == "controller" else None
+        law = self._declare(law_parameter(), overrides, n) if kind == "controller" else None
         self.specs: tuple[ParamSpec, ...] = node_specs(kind, law) + DEPLOYMENT_SPECS
         for spec in self.specs:
             if not node.has_parameter(spec.name):
