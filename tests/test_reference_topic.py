@@ -144,3 +144,50 @@ def test_reference_topic_tracked_after_tp_and_bad_samples_dropped(ros):
     wait_diagnostics(ros, loop.diag, "/controller", counted, 10.0,
                      "the controller to count the bad reference samples by cause")
     assert loop.proc.poll() is None
+
+
+def test_a_law_that_cannot_track_drops_reference_samples_and_runs_as_pt_core(ros, tmp_path):
+    """``law: linear`` (no reference): well-formed ``reference`` samples, published mid-run,
+    are dropped and counted as ``dropped.reference:law_linear_cannot_track``; every control
+    equals pt_core's run without them bit for bit; ``reference.setpoint`` set through the
+    parameter service is refused with the rule, and the run stays pt_core's.
+    """
+    import yaml
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    params = tmp_path / "linear.yaml"
+    params.write_text(yaml.safe_dump({
+        "/**": {"ros__parameters": {"order": 3, "system.a": [0.0, 0.0, 0.0],
+                                    "system.c": [1.0, 0.0, 0.0], "rate_hz": 1000.0}},
+        "/**/plant": {"ros__parameters": {"x0": [-1.0, 0.0, 1.0], "duration": 1.0}},
+        "/**/controller": {"ros__parameters": {"law": "linear", "linear.k": 0.5}}}))
+    loop = _Loop(ros, params)
+    client = AsyncParameterClient(ros.node, "controller")
+    ros.spin_until(client.services_are_ready, 30.0, "the controller's parameter services")
+    full = stream_labels(loop.n, True)
+    steps, sent = 600, 0
+    for k in range(steps + 1):
+        if k % 100 == 50:                  # a setpoint, then a stream with derivatives
+            loop.ref_pub.publish(make_array(sample_time(k, loop.rate), [1.0], ["t", "r"]))
+            loop.ref_pub.publish(make_array(sample_time(k + 1, loop.rate),
+                                            [0.5] * (loop.n + 1), full))
+            sent += 2
+        if k == 300:
+            fut = client.set_parameters([Parameter("reference.setpoint", value=1.0)])
+            ros.spin_until(fut.done, 20.0, "the parameter service's answer")
+            res = fut.result().results[0]
+            assert not res.successful
+            assert "reference: law 'linear' does not track a reference" in res.reason, \
+                res.reason
+        loop.step(k)
+    ref = simulate_sampled(loop.cfg, steps / loop.rate)
+    assert ref.u.size == len(loop.u) == steps + 1
+    assert np.array_equal(np.array(loop.u), ref.u)       # bit for bit: the same calls
+    assert np.array_equal(np.array(loop.xs), ref.x)
+
+    def counted(lvl, msg, v):
+        return v.get("dropped.reference:law_linear_cannot_track") == str(sent)
+    wait_diagnostics(ros, loop.diag, "/controller", counted, 10.0,
+                     f"the controller to count {sent} reference samples it cannot track")
+    assert loop.proc.poll() is None

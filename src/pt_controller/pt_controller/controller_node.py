@@ -17,7 +17,7 @@ time (or the predicted one), so tp counts from the episode start (t = 0 of
 the plant).  Parameter changes (``ros2 param set /controller
 ntv.k 8.0``) are validated by pt_core and take effect at the next sample.
 
-Reference (issue 11, :mod:`pt_core.reference`): the law runs on the error e = x - r,
+Reference (:mod:`pt_core.reference`): the law runs on the error e = x - r,
 in tau since the current segment began.  Sources, the latest segment start wins:
 ``reference.setpoint`` / ``reference.times`` / ``reference.values`` /
 ``reference.sine.*`` from the parameter file; ``ros2 param set /controller
@@ -28,7 +28,10 @@ previous), and the law uses its sample with the latest t <= the input's time.  S
 stream wins over the file's setpoint from its first sample on, until a later setpoint
 change, a later scheduled time, or a new stream; a malformed reference message is
 dropped with its cause on ``/diagnostics`` and the loop keeps the last good one.
-``~/reset`` (or an input time restarting at 0) starts the reference over.
+``~/reset`` (or an input time restarting at 0) starts the reference over.  A law that
+does not track a reference (``law: linear``, ``song2017``) refuses ``reference.*``
+with the rule, and drops every ``reference`` sample, counted as
+``dropped.reference:law_<name>_cannot_track``: the loop goes on as without it.
 
 Lifecycle (:mod:`pt_ros_common.lifecycle`): ``configure`` builds the law
 (only the selected law's parameters exist: ``law: ntv`` has no ``smc.*``);
@@ -51,7 +54,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.config import build_controller  # noqa: E402
 from pt_core.reference import (Reference, Tracking, continue_controller,  # noqa: E402
-                               stream_labels)
+                               stream_labels, untracked_cause)
 from pt_core.predict import MAX_PERIODS, ApplicationDelay, ModelPredictor  # noqa: E402
 from pt_core.schedule import PHASE_NAMES  # noqa: E402
 from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
@@ -201,10 +204,11 @@ class ControllerNode(ManagedNode):
         self.status_pub.publish(
             t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0])
 
-    # -- reference (issue 11) -----------------------------------------------------------------
+    # -- reference ------------------------------------------------------------------------------
     def _setup_reference(self, qos) -> None:
         """The ``reference`` topic and the parameters the next change is compared with."""
         n = self.params.values["order"]
+        self._untracked = untracked_cause(self.params.values["law"])
         self._ref_params = dict(self.params.values)
         self._ref_labels = {",".join(stream_labels(n, d)): stream_labels(n, d)
                             for d in (False, True)}
@@ -218,7 +222,13 @@ class ControllerNode(ManagedNode):
         self._ref_last_t = None
 
     def _on_reference(self, msg: Float64MultiArray) -> None:
-        """A sample of a streamed trajectory; a malformed one is dropped with its cause."""
+        """A sample of a streamed trajectory; a malformed one, or any one for a law that does
+        not track, is dropped with its cause.
+        """
+        if self._untracked is not None:
+            self.health.drop(f"reference:{self._untracked}",
+                             f"law {self.params.values['law']!r} does not track a reference")
+            return
         dims = msg.layout.dim
         label = dims[0].label if len(dims) == 1 else ""
         labels = self._ref_labels.get(label, self._ref_labels[max(self._ref_labels, key=len)])

@@ -50,7 +50,7 @@ __all__ = ["PARAMS", "SETPOINT", "TIMES", "VALUES", "SINE_AMPLITUDE", "SINE_FREQ
            "SINE_OFFSET", "SINE_PHASE", "STREAM_GAP", "Segment", "Reference",
            "ReferenceStream", "Tracking", "with_reference", "continue_controller",
            "first_sample_at", "stream_labels", "check_reference", "is_trivial",
-           "reference_along"]
+           "reference_along", "untracked_cause"]
 
 SETPOINT = ParamSpec("reference.setpoint", "double", 0.0,
                      "Setpoint of x1 from t = 0 (0 = regulate to 0, as the paper); a change at "
@@ -98,6 +98,14 @@ def stream_labels(n: int, derivatives: bool) -> list[str]:
     return ["t", "r"] + ([f"r_d{i}" for i in range(1, n + 1)] if derivatives else [])
 
 
+def untracked_cause(law_name: str) -> Optional[str]:
+    """None when the law ``law_name`` tracks a reference; else why a reference for it is
+    refused, ``"law_<name>_cannot_track"`` (the controller drops a ``reference`` topic
+    sample with this cause; :func:`check_reference` refuses ``reference.*`` by the same rule).
+    """
+    return None if registry.law(law_name).tracks else f"law_{law_name}_cannot_track"
+
+
 def check_reference(p: Mapping[str, Any]) -> None:
     """The rules between the reference parameters (each value is checked by its spec).
 
@@ -122,7 +130,7 @@ def check_reference(p: Mapping[str, Any]) -> None:
     if p["reference.sine.amplitude"] > 0.0 and (times or p["reference.setpoint"] != 0.0):
         raise ValueError("reference.sine.amplitude: a sine reference excludes reference.times "
                          "and a start-up reference.setpoint (give one source)")
-    if not is_trivial(p) and not registry.law(p["law"]).tracks:
+    if not is_trivial(p) and untracked_cause(p["law"]) is not None:
         tracking = [name for name, spec in registry.LAWS.items() if spec.tracks]
         raise ValueError(f"reference: law {p['law']!r} does not track a reference (one of "
                          f"{tracking}); leave reference.* at their defaults")

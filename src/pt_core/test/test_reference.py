@@ -6,6 +6,8 @@ shifted initial state, the analytic sine.
 from __future__ import annotations
 
 import math
+import random
+import re
 
 import numpy as np
 import pytest
@@ -14,7 +16,8 @@ import sympy as sp
 from pt_core.config import ClosedLoopConfig, build_controller
 from pt_core.nodes import resolve_params
 from pt_core.paramfile import load_params_file
-from pt_core.reference import Tracking, first_sample_at
+from pt_core.reference import Tracking, first_sample_at, untracked_cause
+from pt_core.registry import LAWS, law_names
 from pt_core.simulate import simulate_continuous, simulate_sampled
 
 A2 = [0.7, -0.3]          # a non-zero system vector: the law's -a.x must be the state's
@@ -236,6 +239,24 @@ def test_bad_reference_parameters_rejected_with_the_rule(ctrl, words):
         build_controller(resolve_params("controller", {**COMMON2, **ctrl}, strict=False))
     for w in words:
         assert w in str(exc.value), str(exc.value)
+
+
+@pytest.mark.parametrize("name", law_names())
+def test_a_reference_is_taken_only_by_a_law_that_tracks(name, law_params, seed):
+    """The registry's ``tracks`` decides, for parameters and topic samples alike: a law that
+    tracks is wrapped in Tracking; any other refuses ``reference.setpoint`` naming the rule.
+    """
+    p = law_params(name, max(2, LAWS[name].min_order), random.Random(seed),
+                   **{"reference.setpoint": 1.0})
+    tracking = [nm for nm, spec in LAWS.items() if spec.tracks]
+    if LAWS[name].tracks:
+        assert untracked_cause(name) is None
+        assert isinstance(build_controller(p), Tracking)
+    else:
+        assert untracked_cause(name) == f"law_{name}_cannot_track"
+        with pytest.raises(ValueError, match=re.escape(
+                f"reference: law {name!r} does not track a reference (one of {tracking})")):
+            build_controller(p)
 
 
 def test_default_reference_is_the_bare_law():
