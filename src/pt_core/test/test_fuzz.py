@@ -23,6 +23,7 @@ examples.
 from __future__ import annotations
 
 import math
+import os
 import random
 
 import numpy as np
@@ -39,7 +40,10 @@ from pt_core.observer_gains import frozen_rate_factor
 from pt_core.plant import CanonicalPlant, Disturbance, MeasurementNoise
 from pt_core.registry import law, law_names
 
-FUZZ = settings(max_examples=300, deadline=None, database=None, derandomize=True,
+#: Examples per fuzz test (300; test_adding_a_law.py's run of these tests on a throw-away
+#: law sets PT_CORE_FUZZ_EXAMPLES=50).
+FUZZ_EXAMPLES = int(os.environ.get("PT_CORE_FUZZ_EXAMPLES", "300"))
+FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, database=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
 orders = st.integers(1, 8)
