@@ -108,10 +108,10 @@ def bench_laws(orders: Sequence[int], rounds: int, round_s: float, setup_rounds:
         setups[n, "setup_ntv_cold"] = (lambda n=n: make_ntv(n), jet.chain_function.cache_clear)
 
     log(f"  {len(cases)} cases x {rounds} rounds of ~{round_s * 1e3:g} ms, round-robin ...")
-    for (n, kind), st in time_round_robin(cases, rounds, round_s).items():
-        res[n][kind] = st
-    for (n, kind), st in once_round_robin(setups, setup_rounds).items():
-        res[n][kind] = st
+    for (n, case), st in time_round_robin(cases, rounds, round_s).items():
+        res[n][case] = st
+    for (n, case), st in once_round_robin(setups, setup_rounds).items():
+        res[n][case] = st
     for n in orders:
         row = res[n]
         log(f"  n = {n:2d}: ntv {row['ntv']['us']:8.2f} us, smc {row['smc']['us']:8.2f} us, "

@@ -337,17 +337,17 @@ def _random_double(rng: random.Random) -> float:
                        10 ** rng.uniform(-12, 12)])
 
 
-_KIND_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
+_VALUE_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
                "double": ParameterType.PARAMETER_DOUBLE,
                "string": ParameterType.PARAMETER_STRING,
                "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
 
 
-def _random_value(rng: random.Random, kind: str | None = None) -> ParameterValue:
-    """A random value; of the declared type ``kind`` 2/3 of the time when given (so that
+def _random_value(rng: random.Random, value_type: str | None = None) -> ParameterValue:
+    """A random value; of the declared type ``value_type`` 2/3 of the time when given (so that
     pt_core's rules are reached, not only rclpy's type check).
     """
-    t = (_KIND_TYPES[kind] if kind is not None and rng.random() < 2 / 3
+    t = (_VALUE_TYPES[value_type] if value_type is not None and rng.random() < 2 / 3
          else rng.choice(_TYPES))
     v = ParameterValue(type=t)
     if t == ParameterType.PARAMETER_BOOL:
@@ -397,14 +397,14 @@ def test_parameter_fuzz_never_kills_the_node_and_every_rejection_has_a_reason(ro
     ros.wait_matched([control.sub])
     ros.spin_until(lambda: pub.get_subscription_count() > 0, 30.0, "controller input")
     names = [s.name for s in node_specs("controller", "ntv")]
-    kinds = {s.name: s.kind for s in node_specs("controller", "ntv")}
+    types = {s.name: s.value_type for s in node_specs("controller", "ntv")}
     attempts = accepted = 0
     reasons: Counter = Counter()
     while attempts < 200:
         batch = []
         for _ in range(rng.choice([1, 1, 1, 2, 3])):
             name = _random_name(rng, names)
-            batch.append(ParameterMsg(name=name, value=_random_value(rng, kinds.get(name))))
+            batch.append(ParameterMsg(name=name, value=_random_value(rng, types.get(name))))
         atomic = rng.random() < 0.2
         fut = (client.set_parameters_atomically if atomic else client.set_parameters)(batch)
         ros.spin_until(fut.done, 20.0, f"answer to {batch}")

@@ -146,8 +146,8 @@ def _keys(modules: set[str], pkg: str, local: set[str]) -> set[str]:
 @pytest.mark.parametrize("pkg", PACKAGES)
 def test_package_xml_declares_exactly_what_the_package_imports(pkg):
     root = ET.parse(ROOT / "src" / pkg / "package.xml").getroot()
-    declared = {kind: {e.text for e in root if e.tag == kind}
-                for kind in ("exec_depend", "test_depend", "depend", "build_depend")}
+    declared = {tag: {e.text for e in root if e.tag == tag}
+                for tag in ("exec_depend", "test_depend", "depend", "build_depend")}
     run = declared["exec_depend"] | declared["depend"]
     test_dir = ROOT / "src" / pkg / "test"
     local = {p.stem for p in test_dir.glob("*.py")} | {"conftest"}

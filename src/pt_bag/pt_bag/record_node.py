@@ -26,9 +26,8 @@ Lifecycle (a managed node, like the loop's nodes)
   only then.  Topics that appear later are picked up every ``discovery_period``.
   The topics of ``require_topics`` (the demo and the launch file name the loop's)
   must have a publisher this node sees: activation waits for them, within the same
-  ``match_timeout``, and fails naming the missing ones.  (Under load this node's
-  discovery can lag its peers' by seconds: a 4-demo run activated its recorder
-  before it saw the controller, whose first 423 controls then went unrecorded.)
+  ``match_timeout``, and fails naming the missing ones (under load this node's
+  discovery can lag its peers' by seconds: docs/RELIABILITY.md).
 * ``deactivate`` writes what is queued and stops recording; ``cleanup`` /
   ``shutdown`` also close the bag and print one summary line (messages per
   topic) to stdout.
@@ -349,7 +348,7 @@ def _drain(node: RecordNode, executor, max_s: float = 60.0) -> None:
     """Write what is still queued when the recording stops, until 50 ms pass without data.
 
     A recorder behind a fast lockstep loop can be seconds behind it (its readers hold up to
-    10000 samples per topic); stopping after a fixed 0.5 s cut a demo bag short by 646 samples.
+    10000 samples per topic), so a fixed wait would cut the bag short.
     """
     end = time.monotonic() + max_s
     idle = 0

@@ -1,4 +1,4 @@
-# Example 4 (issue 11): Example 1's plant and law moved through three setpoints of x1:
+# Example 4: Example 1's plant and law moved through three setpoints of x1:
 # 1.0 from t = 0, -0.5 from t = 8, 0.25 from t = 16; each segment reaches its setpoint
 # at its start + tp (tp = 6 s counted from the segment start), then the r = 0 law holds it.
 /**:

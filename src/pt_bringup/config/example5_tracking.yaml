@@ -1,4 +1,4 @@
-# Example 5 (issue 11): a second-order chain with a spring term (x2' = -x1 + u) follows the
+# Example 5: a second-order chain with a spring term (x2' = -x1 + u) follows the
 # sinusoid r = sin(2 pi 0.1 t) from x0 = [0.5, 0]: the error e = x - (r, r') reaches 0 at tp = 4 s
 # (NTV law on e, feedforward r'' and -a.x), then the r = 0 law keeps it there.
 /**:

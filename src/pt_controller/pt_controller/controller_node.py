@@ -252,7 +252,7 @@ class ControllerNode(ManagedNode):
         if not isinstance(law, Tracking) or law.last_segment is None:
             return [("reference", "none (regulation to 0)")]
         seg = law.last_segment
-        return [("reference", seg.kind if seg.kind != "setpoint" else f"setpoint {seg.value}"),
+        return [("reference", seg.source if seg.source != "setpoint" else f"setpoint {seg.value}"),
                 ("segment_start", seg.start), ("r", law.last_r[0])]
 
     def diagnostics(self):

@@ -407,8 +407,8 @@ class PrescribedTimeObserver:
         f = self._rhs_list
         # A sub-step that starts before the switch to the after-T gains keeps the
         # prescribed-time gains in all its RK4 stages (the switch happens on a step
-        # boundary): mixing both gain sets within one step put a 1e-5 spike into the
-        # Example 2 estimation error at T.
+        # boundary): mixing both gain sets within one step would put a spike into the
+        # estimation error at T (1e-5 in Example 2).
         t_sw = min(self.t_switch, self.T)
         last_pre = math.nextafter(t_sw, -math.inf)
         for k in range(N):

@@ -21,9 +21,10 @@ from numbers import Integral, Real
 from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 
 __all__ = ["ParamSpec", "Length", "COMMON", "ORDER", "SYSTEM_A", "SYSTEM_C", "RATE_HZ",
-           "LOCKSTEP", "doc_default", "zeros", "e1", "per_state", "check_all", "markdown_table"]
+           "LOCKSTEP", "doc_default", "zeros", "e1", "per_state", "markdown_table", "VALUE_TYPES"]
 
-KINDS = ("int", "double", "bool", "string", "double_array", "string_array")
+#: The types a parameter's value can have (those of a ROS 2 parameter that pt_control uses).
+VALUE_TYPES = ("int", "double", "bool", "string", "double_array", "string_array")
 Default = Any  # a value, or a callable of the order n giving it
 #: Required length of an array: a number, or ``f(n)`` of the system order.
 Length = Union[int, Callable[[int], int], None]
@@ -37,7 +38,7 @@ class ParamSpec:
     ----------
     name : str
         Dotted ROS parameter name.
-    kind : {"int", "double", "bool", "string", "double_array", "string_array"}
+    value_type : {"int", "double", "bool", "string", "double_array", "string_array"}
     default : value or callable
         Default value, or ``f(n)`` for order-dependent defaults.
     description : str
@@ -57,7 +58,7 @@ class ParamSpec:
     """
 
     name: str
-    kind: str
+    value_type: str
     default: Default
     description: str
     read_only: bool = False
@@ -70,8 +71,8 @@ class ParamSpec:
     length_text: str = ""
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise ValueError(f"{self.name}: unknown kind {self.kind!r}")
+        if self.value_type not in VALUE_TYPES:
+            raise ValueError(f"{self.name}: unknown value type {self.value_type!r}")
 
     def default_for(self, n: int) -> Any:
         """The default value for a system of order n."""
@@ -82,7 +83,7 @@ class ParamSpec:
         """The range as written in messages and README (``"(0, 1e+06]"``, ``"[1, 20]"``)."""
         if self.lo is None and self.hi is None:
             return ""
-        fmt = (lambda v: f"{int(v)}") if self.kind == "int" else (lambda v: f"{v:g}")
+        fmt = (lambda v: f"{int(v)}") if self.value_type == "int" else (lambda v: f"{v:g}")
         lo = "-inf" if self.lo is None else fmt(self.lo)
         hi = "inf" if self.hi is None else fmt(self.hi)
         return (f"{'(' if self.lo_open or self.lo is None else '['}{lo}, "
@@ -90,7 +91,7 @@ class ParamSpec:
 
     def rule_text(self) -> str:
         """The bounds as a sentence (``"must be > 0 and <= 1e+06"``, ``"must lie in [1, 20]"``)."""
-        fmt = (lambda v: f"{int(v)}") if self.kind == "int" else (lambda v: f"{v:g}")
+        fmt = (lambda v: f"{int(v)}") if self.value_type == "int" else (lambda v: f"{v:g}")
         lo = hi = ""
         if self.lo is not None:
             lo = f"{'>' if self.lo_open else '>='} {fmt(self.lo)}"
@@ -139,11 +140,11 @@ class ParamSpec:
         """
         where = where or self.name
         v = self._typed(value, strict, where)
-        if self.kind in ("int", "double") and not self.in_range(v):
+        if self.value_type in ("int", "double") and not self.in_range(v):
             raise ValueError(f"{where}: {self.rule_text()}, got {v!r}")
         if self.choices and v not in self.choices:
             raise ValueError(f"{where}: must be one of {list(self.choices)}, got {v!r}")
-        if self.kind in ("double_array", "string_array"):
+        if self.value_type in ("double_array", "string_array"):
             want = self.required_length(n)
             if want is not None and len(v) != want:
                 text = f" ({self.length_text})" if self.length_text else ""
@@ -151,7 +152,7 @@ class ParamSpec:
         return v
 
     def _typed(self, value: Any, strict: bool, where: str) -> Any:
-        k = self.kind
+        k = self.value_type
         if k == "bool":
             if isinstance(value, bool):
                 return value
@@ -196,13 +197,6 @@ def _as_list(value: Any, strict: bool) -> Optional[list[float]]:
     if all(isinstance(x, Real) and not isinstance(x, bool) for x in items):
         return [float(x) for x in items]
     return None
-
-
-def check_all(specs: Sequence[ParamSpec], values: Mapping[str, Any], n: Optional[int] = None,
-              strict: bool = False, prefix: str = "") -> dict[str, Any]:
-    """``{name: spec.check(values[name])}`` for every spec whose name is in ``values``."""
-    return {s.name: s.check(values[s.name], n, strict, f"{prefix}{s.name}")
-            for s in specs if s.name in values}
 
 
 def doc_default(text: str):
@@ -261,6 +255,6 @@ def markdown_table(title: str, specs: Sequence[ParamSpec]) -> str:
         default = s.default.doc if callable(s.default) else repr(s.default)
         rng = " \\| ".join(s.choices) if s.choices else s.range_text()
         desc = s.description.replace("|", "\\|")
-        lines.append(f"| `{s.name}` | {s.kind} | {default} | {rng} | "
+        lines.append(f"| `{s.name}` | {s.value_type} | {default} | {rng} | "
                      f"{'yes' if s.read_only else ''} | {desc} |")
     return "\n".join(lines) + "\n"

@@ -62,7 +62,7 @@ class Disturbance:
 
     Parameters
     ----------
-    kind : {"none", "example3", "sinusoids"}
+    model : {"none", "example3", "sinusoids"}
         ``example3`` is the paper's F = 0.03 x1 + 0.01 sin(x2) + 0.02 sin(2t)
         (Example 3, needs n >= 2); ``sinusoids`` is
         sum_j A_j sin(w_j t + phi_j).
@@ -73,12 +73,12 @@ class Disturbance:
         Seed for the random phases.
     """
 
-    def __init__(self, kind: str = "none", amplitudes: Sequence[float] = (),
+    def __init__(self, model: str = "none", amplitudes: Sequence[float] = (),
                  frequencies: Sequence[float] = (), phases: Sequence[float] | None = None,
                  seed: int = 0, n: int | None = None) -> None:
-        self.kind = D_TYPE.check(kind)
+        self.model = D_TYPE.check(model)
         seed = D_SEED.check(seed)
-        if kind == "example3" and n is not None and n < 2:
+        if model == "example3" and n is not None and n < 2:
             raise ValueError("disturbance.type: 'example3' needs order n >= 2")
         self.amplitudes = np.array(D_AMPLITUDES.check(amplitudes))
         m = self.amplitudes.size
@@ -92,16 +92,16 @@ class Disturbance:
         if self.phases.size != m:
             raise ValueError(f"disturbance.phases: must have length {m} (one per amplitude), "
                              f"got {self.phases.size}")
-        if kind == "sinusoids" and self.amplitudes.size == 0:
+        if model == "sinusoids" and self.amplitudes.size == 0:
             raise ValueError("disturbance.amplitudes: 'sinusoids' needs at least one term")
         self._terms = list(zip(self.amplitudes.tolist(), self.frequencies.tolist(),
                                self.phases.tolist()))
 
     def __call__(self, t: float, x) -> float:
         """d(x, t); ``x`` may be (n,) or (n, N)."""
-        if self.kind == "none":
+        if self.model == "none":
             return 0.0
-        if self.kind == "example3":
+        if self.model == "example3":
             return 0.03 * x[0] + 0.01 * np.sin(x[1]) + 0.02 * np.sin(2.0 * t)
         return float(np.sum(self.amplitudes * np.sin(self.frequencies * t + self.phases)))
 
@@ -111,9 +111,9 @@ class Disturbance:
         The same formula as :meth:`__call__`, evaluated with :mod:`math`;
         the test suite checks that the two agree to round-off.
         """
-        if self.kind == "none":
+        if self.model == "none":
             return 0.0
-        if self.kind == "example3":
+        if self.model == "example3":
             return 0.03 * x[0] + 0.01 * math.sin(x[1]) + 0.02 * math.sin(2.0 * t)
         return math.fsum(A * math.sin(w * t + p) for A, w, p in self._terms)
 
@@ -123,15 +123,15 @@ class MeasurementNoise:
 
     Parameters
     ----------
-    kind : {"none", "sine", "gaussian"}
+    model : {"none", "sine", "gaussian"}
         ``sine``: amplitude sin(frequency t + phase) (Example 2: 0.001 sin 3t);
         ``gaussian``: N(0, std^2), drawn from a generator seeded by
         (seed, k), so a sample's noise does not depend on call order.
     """
 
-    def __init__(self, kind: str = "none", amplitude: float = 0.0, frequency: float = 0.0,
+    def __init__(self, model: str = "none", amplitude: float = 0.0, frequency: float = 0.0,
                  phase: float = 0.0, std: float = 0.0, seed: int = 0) -> None:
-        self.kind = N_TYPE.check(kind)
+        self.model = N_TYPE.check(model)
         self.amplitude = N_AMPLITUDE.check(amplitude)
         self.frequency = N_FREQUENCY.check(frequency)
         self.phase = N_PHASE.check(phase)
@@ -140,15 +140,15 @@ class MeasurementNoise:
 
     def at(self, k: int, t: float) -> float:
         """Noise of sample k taken at time t."""
-        if self.kind == "none":
+        if self.model == "none":
             return 0.0
-        if self.kind == "sine":
+        if self.model == "sine":
             return self.amplitude * float(np.sin(self.frequency * t + self.phase))
         return float(self.std * np.random.default_rng((self.seed, k)).standard_normal())
 
     def continuous(self, t: float) -> float:
         """Noise as a function of time (continuous reference; gaussian is not defined)."""
-        if self.kind == "gaussian":
+        if self.model == "gaussian":
             raise ValueError("noise.type: 'gaussian' has no continuous-time version")
         return self.at(0, t)
 
@@ -183,7 +183,7 @@ class CanonicalPlant:
         self.substeps = SUBSTEPS.check(substeps, where="plant.substeps")
         # plain-float copies for the one-state fast path of step()
         self._a_terms = [(i, ai) for i, ai in enumerate(self.a.tolist()) if ai != 0.0]
-        self._d_scalar = None if self.disturbance.kind == "none" else self.disturbance.scalar
+        self._d_scalar = None if self.disturbance.model == "none" else self.disturbance.scalar
 
     def rhs(self, t: float, x: np.ndarray, u) -> np.ndarray:
         """dx/dt of eq. (1); ``x`` (n,) or (n, N), ``u`` scalar or (N,)."""

@@ -146,13 +146,13 @@ def is_trivial(p: Mapping[str, Any]) -> bool:
 class Segment:
     """One segment of the reference: from ``start`` on, tau = t - start.
 
-    ``kind`` is ``"setpoint"`` (``value``: the setpoint), ``"sine"`` or ``"stream"``
+    ``source`` is ``"setpoint"`` (``value``: the setpoint), ``"sine"`` or ``"stream"``
     (``value``: the time of the stream's first sample); ``start`` is None while it waits
     for its first sample.
     """
 
     start: Optional[float]
-    kind: str
+    source: str
     value: float = 0.0
     runtime: bool = False
 
@@ -267,7 +267,7 @@ class Reference:
         best = None
         for s in self.segments:
             if s.start is None:
-                if s.kind == "stream" and t < s.value:
+                if s.source == "stream" and t < s.value:
                     continue  # its first sample is not due yet
                 s.start = t
             if s.start <= t and (best is None or s.start >= best.start):
@@ -278,9 +278,9 @@ class Reference:
     def values(self, seg: Segment, t: float) -> tuple[float, ...]:
         """``(r, r', ..., r^(n))`` at t in segment ``seg``."""
         n = self.n
-        if seg.kind == "setpoint":
+        if seg.source == "setpoint":
             return (seg.value,) + (0.0,) * n
-        if seg.kind == "stream":
+        if seg.source == "stream":
             r = self.stream.at(t)
             return r if r is not None else (0.0,) * (n + 1)
         p = self.p

@@ -5,7 +5,7 @@ Song et al. (2017).
   from a sympy derivation of the linear recursion, the same recursion numerically for
   n = 2..6, the similarity A - BK ~ (J - J^T) - kI (so eig = -k + i eig(J - J^T)), and the
   NTV law with tiny a = b converging to -Kx at the rate O(a^2) of tanh(a z)/a.
-* Song2017 ("corrected" reading v^-m, errata 7): along the closed loop
+* Song2017 ("corrected" reading v^-m, see pt_core.baselines): along the closed loop
   ds/dt = -k mu0 s with s = w1^(n-1) + sum k_i w1^(i-1), mu0 = (tp/(tp-t))^m, its
   derivatives taken symbolically (independent of the rising-factorial formula).
 """

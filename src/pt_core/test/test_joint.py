@@ -1,4 +1,4 @@
-"""pt_core.joint: one ros2_control joint as the canonical-form state (issue 11, part 2).
+"""pt_core.joint: one ros2_control joint as the canonical-form state.
 
 References: the joint's equation of motion written out by hand (J q'' = tau for the effort
 joint, q' = v for the velocity joint), integer nanosecond arithmetic for the time base, and

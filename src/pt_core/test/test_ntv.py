@@ -145,7 +145,7 @@ def test_law_is_minus_ax_minus_phi_n(seed):
 
 
 def test_remark3_post_tp_law_and_k_post(seed):
-    """From the switch time on, u is the r = 0 law with gain k_post (errata 6)."""
+    """From the switch time on, u is the r = 0 law with gain k_post (Remark 3)."""
     rng = np.random.default_rng(seed)
     n, tp = 3, 6.0
     asys = [0.5, -0.2, 0.1]

@@ -42,9 +42,10 @@ def example2_gains(t, T, m0, r):
 def paper_recursion_gains(t, n, T, m0, r, corrected):
     """The paper's printed recursion for g_i (eq. after 30).
 
-    pbar_{i,i} = 1, pbar_{i,j} = 0 for j > i (errata 2), pbar_{n+1,j} = 0, and
+    pbar_{i,i} = 1, pbar_{i,j} = 0 for j > i (printed j >= i), pbar_{n+1,j} = 0, and
     pbar_{i,j-1} = -(n+m0+i-j)/T pbar_{i,j} + pbar_{i+1,j}.  The sum factor is
-    mu1^(i-j) if ``corrected`` (errata 3), the printed mu1^(n-j) otherwise.
+    mu1^(i-j) if ``corrected``, the printed mu1^(n-j) otherwise (docs/observer.md,
+    section 4).
     """
     mu = T / (T - t)
     pb = {(n + 1, j): 0 for j in range(1, n + 1)}
@@ -197,7 +198,9 @@ def test_sympy_conjugation_code(n, m0):
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5])
 def test_corrected_paper_recursion_equals_closed_form(n):
-    """Errata 2, 3: the recursion read with mu1^(i-j) is our closed form."""
+    """The printed recursion read with j > i and mu1^(i-j) (docs/observer.md, section 4)
+    is our closed form.
+    """
     rng = np.random.default_rng(7 + n)
     for m0 in (1, 2, 5):
         r = hurwitz_r(-rng.uniform(0.5, 3.0, size=n))
@@ -229,7 +232,7 @@ def test_corrected_paper_recursion_symbolic(n):
 
 
 def test_literal_paper_recursion_differs_for_n_ge_3():
-    """Errata 3: the printed mu1^(n-j) agrees for n = 2 only, and for n = 4, 5
+    """As printed, with mu1^(n-j), the recursion agrees for n = 2 only, and for n = 4, 5
     its frozen error matrix J - g e1^T is unstable at t = 0.9 T; integrated,
     the n = 4 error grows beyond 1e6 before 0.99 T.  Hence not implemented.
     """
@@ -317,7 +320,8 @@ def test_error_reaches_zero_at_T(n):
     ts = np.linspace(0.0, tf, 400)
     E = sol.sol(ts)
     mu1 = T / (T - ts)
-    # Lemma 2 / errata 4: e_i ~ mu1^-(p-i+1); the scaled components stay bounded
+    # Lemma 2 (docs/observer.md, section 3): e_i ~ mu1^-(p-i+1); the scaled components stay
+    # bounded
     for i in range(n):
         scaled = np.abs(E[i]) * mu1 ** (p - i)
         assert np.all(np.isfinite(scaled))
@@ -405,7 +409,8 @@ def test_bad_input_functions():
 
 
 def test_paper_printed_sign_example_is_accepted():
-    # r1 = r2 = 1 with the corrected sign: s^2 + s + 1 is Hurwitz (errata 1)
+    # r1 = r2 = 1 with the sign under which Example 2 converges: s^2 + s + 1 is Hurwitz
+    # (docs/observer.md, section 4)
     obs = make(r=[1.0, 1.0])
     np.testing.assert_array_equal(obs.r, [1.0, 1.0])
 

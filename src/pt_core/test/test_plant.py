@@ -119,7 +119,7 @@ def test_rhs_batch_and_disturbance_enters_last_equation(seed):
 
 def test_example3_disturbance_formula_and_bound(seed):
     """F = 0.03 x1 + 0.01 sin(x2) + 0.02 sin(2t), and |F| <= dbar = 0.03 (|x1| + 1)
-    (Theorem 3's condition, errata 9: on |F|).
+    (Theorem 3's condition, a bound on |F|).
     """
     rng = np.random.default_rng(seed)
     d = Disturbance("example3")
@@ -212,7 +212,7 @@ _DISTURBANCES = [
 
 
 @pytest.mark.parametrize("n,dist", [(n, d) for n in (1, 2, 3, 6) for d in range(3)
-                                    if not (n == 1 and _DISTURBANCES[d].kind == "example3")])
+                                    if not (n == 1 and _DISTURBANCES[d].model == "example3")])
 def test_one_state_fast_path_matches_the_numpy_batch_path(n, dist, seed):
     """step() of one state runs on plain floats, of a batch on numpy: two implementations of
     the same RK4 that must agree to round-off for any a, disturbance and substeps
@@ -248,11 +248,11 @@ def test_fast_path_is_bit_identical_for_the_chain(seed):
 
 class _Ramp(Disturbance):
     """d(x, t) = slope * t: a ramp entering the last equation (test-only, like the shipped
-    kinds it provides both the numpy and the plain-float evaluation).
+    models it provides both the numpy and the plain-float evaluation).
     """
 
     def __init__(self, slope: float) -> None:
-        super().__init__("sinusoids", [0.0], [0.0], [0.0])   # any kind but "none"
+        super().__init__("sinusoids", [0.0], [0.0], [0.0])   # any model but "none"
         self.slope = slope
 
     def __call__(self, t, x):
@@ -286,15 +286,15 @@ def _solve_ivp_reference(a, d_of_t, x0, u, t0, t1):
 
 
 @pytest.mark.parametrize("path", ["one_state_floats", "batch"])
-@pytest.mark.parametrize("kind", sorted(_TIME_VARYING))
-def test_rk4_with_time_varying_disturbance_is_fourth_order_against_solve_ivp(kind, path):
+@pytest.mark.parametrize("model", sorted(_TIME_VARYING))
+def test_rk4_with_time_varying_disturbance_is_fourth_order_against_solve_ivp(model, path):
     """The stage times matter once the input varies in time: with d = sum A sin(w t + phi)
     or d = c t the step over [t0, t0 + dt] must follow solve_ivp with RK4's 4th order
     (error / 16 per halving of the sub-step) on both code paths.  A stage taken at the
     wrong time (e.g. k4 at t + h/2) drops the error to 2nd order and leaves a 1e-4 error
     at 8 sub-steps.
     """
-    make_d, d_of_t = _TIME_VARYING[kind]
+    make_d, d_of_t = _TIME_VARYING[model]
     X0 = np.array([[0.5, -1.0, 1.5], [-0.3, 0.2, 0.0], [0.8, 0.4, -1.0]])   # (n, N)
     U = np.array([0.7, -1.2, 0.0])
     t0, dt = 0.37, 0.5

@@ -1,4 +1,4 @@
-"""Setpoints and trajectories (pt_core.reference, issue 11) against independent references:
+"""Setpoints and trajectories (pt_core.reference) against independent references:
 sympy's derivation of the n = 2 laws on the error, solve_ivp's regulation loop from the
 shifted initial state, the analytic sine.
 """
@@ -271,12 +271,12 @@ def test_stream_segments_latest_sample_and_a_new_stream_after_a_pause():
     law = build_controller(resolve_params("controller", {**COMMON2, "tp": 1.0,
                                                          "reference.setpoint": 0.5}))
     ref = law.reference
-    assert ref.segment(0.2).kind == "setpoint" and ref.segment(0.2).start == 0.0
+    assert ref.segment(0.2).source == "setpoint" and ref.segment(0.2).start == 0.0
     for t in (1.0, 1.1, 1.2):
         ref.add_stream_sample(t, [t, 1.0, 0.0])
-    assert ref.segment(0.999).kind == "setpoint"     # not due yet: the setpoint holds
+    assert ref.segment(0.999).source == "setpoint"     # not due yet: the setpoint holds
     seg = ref.segment(1.15)
-    assert seg.kind == "stream" and seg.start == 1.15
+    assert seg.source == "stream" and seg.start == 1.15
     assert ref.values(seg, 1.15) == (1.1, 1.0, 0.0)
     ref.add_stream_sample(1.3, [7.0])                # t,r: zero derivatives
     assert ref.values(ref.segment(1.35), 1.35) == (7.0, 0.0, 0.0)

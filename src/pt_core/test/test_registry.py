@@ -26,23 +26,23 @@ from pt_core.schedule import PhaseSchedule
 
 def _outside(spec: ParamSpec) -> list:
     """Values that break ``spec``'s rule but have the right type."""
-    if spec.kind == "int":
+    if spec.value_type == "int":
         out = []
         if spec.lo is not None:
             out.append(int(spec.lo) - 1)
         if spec.hi is not None:
             out.append(int(spec.hi) + 1)
         return out
-    if spec.kind == "double":
+    if spec.value_type == "double":
         out = [math.nan, math.inf]
         if spec.lo is not None:
             out.append(spec.lo if spec.lo_open else spec.lo - max(1.0, abs(spec.lo)))
         if spec.hi is not None:
             out.append(spec.hi if spec.hi_open else spec.hi * 2.0)
         return out
-    if spec.kind == "string" and spec.choices:
+    if spec.value_type == "string" and spec.choices:
         return ["no such choice"]
-    if spec.kind == "double_array":
+    if spec.value_type == "double_array":
         out = [[0.0, math.nan]]
         if spec.length is not None:
             out.append([0.0] * (spec.required_length(3) + 1))

@@ -94,8 +94,8 @@ class ManagedNode(LifecycleNode):
     ----------
     name : str
         Node name (``plant``, ``observer``, ``controller``).
-    kind : str
-        Whose parameters to declare (:func:`pt_core.nodes.node_specs`).
+    role : str
+        The node's role in the loop: whose parameters to declare (:func:`pt_core.nodes.node_specs`).
     builder : callable
         pt_core's builder of the node's object from its parameters.
 
@@ -108,14 +108,14 @@ class ManagedNode(LifecycleNode):
         Whether the node is in the *active* state.
     """
 
-    def __init__(self, name: str, kind: str, builder: Callable[[Mapping[str, Any]], Any]) -> None:
+    def __init__(self, name: str, role: str, builder: Callable[[Mapping[str, Any]], Any]) -> None:
         super().__init__(name, **NODE_OPTIONS)
         self.active = False
         self.state_label = "unconfigured"
         self.configure_error = ""
         self._entities: list[tuple[str, Any]] = []
         self._active_timers: list[Any] = []
-        self.params = NodeParameters(self, kind, builder, self._params_changed)
+        self.params = NodeParameters(self, role, builder, self._params_changed)
         self.health = Health(self, self._health_values)
         self.health.set_state(DiagnosticStatus.OK, "unconfigured")
         self.input_guards: list[InputGuard] = []
@@ -202,15 +202,15 @@ class ManagedNode(LifecycleNode):
             self.stop()              # may still publish (the controller's u = 0)
             self.active = False
 
-    def managed(self, kind: str, entity: Any) -> Any:
+    def managed(self, entity_type: str, entity: Any) -> Any:
         """Register a subscription, service, timer or publisher for :meth:`teardown`."""
-        self._entities.append((kind, entity))
+        self._entities.append((entity_type, entity))
         return entity
 
     def teardown(self) -> None:
         """Destroy what :meth:`setup` created."""
-        for kind, entity in reversed(self._entities):
-            getattr(self, f"destroy_{kind}")(entity)
+        for entity_type, entity in reversed(self._entities):
+            getattr(self, f"destroy_{entity_type}")(entity)
         self._entities.clear()
         self.input_guards.clear()
         self._outputs.clear()

@@ -44,9 +44,9 @@ def _apply_sched_priority(node) -> None:
         node.get_logger().info(f"SCHED_FIFO priority {priority} on {changed} thread(s)")
 
 
-def make_executor(kind: str, context=None):
+def make_executor(executor: str, context=None):
     """The executor the ``executor`` parameter names."""
-    return EventsExecutor(context=context) if kind == "events" \
+    return EventsExecutor(context=context) if executor == "events" \
         else SingleThreadedExecutor(context=context)
 
 

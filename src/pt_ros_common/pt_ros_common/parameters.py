@@ -62,7 +62,7 @@ def descriptor_of(spec: ParamSpec) -> ParameterDescriptor:
     enforces too); every bound, open or closed, and the length rule of an array are in
     ``additional_constraints`` as the sentence the rejection would give.
     """
-    d = ParameterDescriptor(name=spec.name, type=_TYPES[spec.kind], read_only=spec.read_only)
+    d = ParameterDescriptor(name=spec.name, type=_TYPES[spec.value_type], read_only=spec.read_only)
     text = spec.description
     if spec.choices:
         text += f" One of: {', '.join(spec.choices)}."
@@ -74,18 +74,18 @@ def descriptor_of(spec: ParamSpec) -> ParameterDescriptor:
         rules.append(f"length {spec.length_text or spec.length}")
     d.additional_constraints = "; ".join(rules)
     closed = spec.lo is not None and spec.hi is not None and not (spec.lo_open or spec.hi_open)
-    if closed and spec.kind == "double":
+    if closed and spec.value_type == "double":
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
                                                      to_value=float(spec.hi), step=0.0)]
-    if closed and spec.kind == "int":
+    if closed and spec.value_type == "int":
         d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
     return d
 
 
 def _as_value(spec: ParamSpec, value: Any) -> Any:
-    if spec.kind == "string_array":
+    if spec.value_type == "string_array":
         return [str(v) for v in value]
-    return [float(v) for v in value] if spec.kind == "double_array" else value
+    return [float(v) for v in value] if spec.value_type == "double_array" else value
 
 
 class NodeParameters:
@@ -95,8 +95,8 @@ class NodeParameters:
     ----------
     node : rclpy.node.Node
         The node, created with :data:`NODE_OPTIONS`.
-    kind : {"plant", "observer", "controller"}
-        Whose specs to declare (:func:`pt_core.nodes.node_specs`).
+    role : {"plant", "observer", "controller"}
+        The node's role in the loop: whose specs to declare (:func:`pt_core.nodes.node_specs`).
     builder : callable
         ``builder(values) -> object``; raises ValueError on a bad combination.
     on_change : callable
@@ -112,10 +112,10 @@ class NodeParameters:
         The values of :mod:`pt_ros_common.deployment`'s parameters.
     """
 
-    def __init__(self, node: Node, kind: str, builder: Callable[[Mapping[str, Any]], Any],
+    def __init__(self, node: Node, role: str, builder: Callable[[Mapping[str, Any]], Any],
                  on_change: Callable[[dict, Any], None]) -> None:
         self._node = node
-        self._kind = kind
+        self._role = role
         self._builder = builder
         self._on_change = on_change
         self._declaring = True
@@ -130,14 +130,14 @@ class NodeParameters:
         for name in overrides:
             node.undeclare_parameter(name)
         n = self._declare(ORDER, overrides)
-        law = self._declare(law_parameter(), overrides, n) if kind == "controller" else None
-        self.specs: tuple[ParamSpec, ...] = node_specs(kind, law) + DEPLOYMENT_SPECS
+        law = self._declare(law_parameter(), overrides, n) if role == "controller" else None
+        self.specs: tuple[ParamSpec, ...] = node_specs(role, law) + DEPLOYMENT_SPECS
         for spec in self.specs:
             if not node.has_parameter(spec.name):
                 self._declare(spec, overrides, n)
         unknown = sorted(set(overrides) - {s.name for s in self.specs})
         if unknown:
-            self.errors["(unknown)"] = (f"unknown parameter(s) {unknown} for {kind}"
+            self.errors["(unknown)"] = (f"unknown parameter(s) {unknown} for {role}"
                                         + (f" with law {law!r}" if law else "")
                                         + " (see README, 'Parameters')")
         self.deployment = {s.name: node.get_parameter(s.name).value for s in DEPLOYMENT_SPECS}
@@ -152,10 +152,10 @@ class NodeParameters:
             try:
                 value = spec.check(overrides[spec.name], n, strict=True)
             except ValueError as exc:
-                self.errors[spec.name] = f"{self._kind}.{exc}"
+                self.errors[spec.name] = f"{self._role}.{exc}"
         value = _as_value(spec, value)
         desc = descriptor_of(spec)
-        if spec.kind == "double_array" and not value:
+        if spec.value_type == "double_array" and not value:
             # rclpy types an empty list as a byte array: declare by type, then set []
             ro = desc.read_only
             desc.read_only = False
@@ -202,7 +202,7 @@ class NodeParameters:
         spec = {s.name: s for s in self.specs}
         model = {k: _as_value(spec[k], v) for k, v in raw.items()
                  if k in spec and spec[k] not in DEPLOYMENT_SPECS}
-        return resolve_params(self._kind, model)
+        return resolve_params(self._role, model)
 
     # -- changes --------------------------------------------------------------------------
     def _proposed(self, params: Sequence[Parameter]) -> dict[str, Any]:
@@ -223,7 +223,7 @@ class NodeParameters:
                 if p.name in specs:
                     specs[p.name].check(_as_value(specs[p.name], p.value)
                                         if p.type_ == Parameter.Type.DOUBLE_ARRAY else p.value,
-                                        n, strict=True, where=f"{self._kind}.{p.name}")
+                                        n, strict=True, where=f"{self._role}.{p.name}")
             if self.configured:
                 self._builder(self._resolve(self._proposed(params)))
         except ValueError as exc:

@@ -25,20 +25,20 @@ def ctx():
         rclpy.try_shutdown(context=c)
 
 
-def _node(ctx, kind, **overrides):
-    return Node(kind, context=ctx, start_parameter_services=False,
+def _node(ctx, role, **overrides):
+    return Node(role, context=ctx, start_parameter_services=False,
                 parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()],
                 **NODE_OPTIONS)
 
 
-@pytest.mark.parametrize("kind,builder", [("controller", build_controller),
+@pytest.mark.parametrize("role,builder", [("controller", build_controller),
                                           ("plant", build_plant)])
-def test_every_spec_declared_with_its_descriptor(ctx, kind, builder):
-    node = _node(ctx, kind)
+def test_every_spec_declared_with_its_descriptor(ctx, role, builder):
+    node = _node(ctx, role)
     try:
-        params = NodeParameters(node, kind, builder, lambda v, b: None)
+        params = NodeParameters(node, role, builder, lambda v, b: None)
         params.configure()
-        for spec in node_specs(kind) + DEPLOYMENT:
+        for spec in node_specs(role) + DEPLOYMENT:
             d = node.describe_parameter(spec.name)
             assert d.description and d.read_only == spec.read_only
             assert d.type == descriptor_of(spec).type
@@ -47,7 +47,7 @@ def test_every_spec_declared_with_its_descriptor(ctx, kind, builder):
         assert node.describe_parameter("order").type == ParameterType.PARAMETER_INTEGER
         # only the selected law's parameters exist
         names = set(node.list_parameters([], 0).names)
-        if kind == "controller":
+        if role == "controller":
             assert "ntv.k" in names and not any(n.startswith(("smc.", "linear.", "song2017."))
                                                 for n in names)
     finally:
