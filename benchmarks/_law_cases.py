@@ -1,5 +1,5 @@
-"""What the law benchmark (``bench_laws.py``) times: the point, the orders, the targets,
-and the laws and observer of each order n.
+"""What the law benchmark (``bench_laws.py``) times: the point, the orders, and the laws
+and observer of each order n (its targets: ``targets.py``).
 """
 
 from __future__ import annotations
@@ -34,12 +34,7 @@ H_A = 1.5  # a != b: the general h, not tanh
 H_B = 1.0
 FREEZE_BEFORE = 0.01
 
-#: Targets (see docs/BENCHMARKS.md).
-TARGET_N3_US = 5.0
-TARGET_N3_US_FIRST = 10.0
-TARGET_N10_US = 200.0
-TARGET_N10_SETUP_S = 1.0
-TARGET_EXPONENT = 3.0
+#: The sympy reference and pt_core must agree to this (relative) before timing.
 AGREE_RTOL = 1e-9
 
 

@@ -9,8 +9,8 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from _law_cases import (GROWTH_ORDERS, H_A, H_B, REPO, T_EVAL, TARGET_EXPONENT, TARGET_N3_US,
-                        TARGET_N3_US_FIRST, TARGET_N10_SETUP_S, TARGET_N10_US, TP)
+from _law_cases import GROWTH_ORDERS, H_A, H_B, REPO, T_EVAL, TP
+from targets import TARGETS
 
 
 def cpu_model() -> str:
@@ -59,7 +59,7 @@ def environment() -> Dict[str, Any]:
 
 def evaluate_targets(laws: Dict[int, Dict[str, Any]], sym: List[Dict[str, Any]],
                      growth: Dict[str, float]) -> List[Dict[str, Any]]:
-    """Pass/miss of each target of docs/BENCHMARKS.md.
+    """Pass/miss of each law target (:data:`targets.TARGETS`).
 
     Parameters
     ----------
@@ -77,26 +77,25 @@ def evaluate_targets(laws: Dict[int, Dict[str, Any]], sym: List[Dict[str, Any]],
     """
     t: List[Dict[str, Any]] = []
 
-    def add(name, value, limit, unit, ok):
-        t.append({"target": name, "value": value, "limit": limit, "unit": unit, "met": bool(ok)})
+    def add(key, name, value, unit):
+        rule = TARGETS[key]
+        t.append({"target": f"{name} {rule.text}", "value": value, "limit": rule.limit,
+                  "unit": unit, "met": rule.met(value)})
 
     if 3 in laws:
         v = laws[3]["ntv"]["us"]
-        add("NTV n=3 per call <= 5 us", v, TARGET_N3_US, "us", v <= TARGET_N3_US)
-        add("NTV n=3 per call <= 10 us (first issue)", v, TARGET_N3_US_FIRST, "us",
-            v <= TARGET_N3_US_FIRST)
+        add("ntv_n3_us", "NTV n=3 per call", v, "us")
+        add("ntv_n3_us_first", "NTV n=3 per call (first issue)", v, "us")
     if 10 in laws:
-        v = laws[10]["ntv"]["us"]
-        add("NTV n=10 per call < 200 us", v, TARGET_N10_US, "us", v < TARGET_N10_US)
-        s = laws[10]["setup_ntv_cold"]["s"]
-        add("NTV n=10 set-up < 1 s", s, TARGET_N10_SETUP_S, "s", s < TARGET_N10_SETUP_S)
+        add("ntv_n10_us", "NTV n=10 per call", laws[10]["ntv"]["us"], "us")
+        add("ntv_n10_setup_s", "NTV n=10 set-up", laws[10]["setup_ntv_cold"]["s"], "s")
     for r in sym:
-        add(f"NTV n={r['n']} law not slower than sympy ({r['reference']})", r["ratio"], 1.0,
-            "ours/sympy", r["ratio"] <= 1.0)
+        add("sympy_ratio", f"NTV n={r['n']} law against sympy ({r['reference']}):", r["ratio"],
+            "ours/sympy")
     for key, what in (("ntv", "NTV compute"), ("chain", "compiled recursion")):
         if key in growth:
-            add(f"growth of {what} time per call <= n^3", growth[key], TARGET_EXPONENT,
-                "exponent", growth[key] <= TARGET_EXPONENT)
+            add("growth_exponent", f"growth of {what} time per call: exponent", growth[key],
+                "exponent")
     return t
 
 

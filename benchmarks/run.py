@@ -6,10 +6,10 @@
 Benchmarks are not tests: they measure on a shared, noisy machine and report
 ratios measured in the same run (see docs/BENCHMARKS.md, which also says how
 long each command takes).  The table has one row per headline figure: its
-value, the reference measured in the same run, their ratio, and the target of
-issue 6 where there is one.  The JSON object holds every figure of the three
-scripts (``laws``, ``loop``, ``realtime``: bench_realtime.py, issue 12) and the same rows
-(``summary``).
+value, the reference measured in the same run, their ratio, and its target
+(``targets.py``, the one table of them) where there is one.  The JSON object holds every
+figure of the three scripts (``laws``, ``loop``, ``realtime``: bench_realtime.py) and the
+same rows (``summary``).
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+
+from targets import TARGETS
 
 HERE = Path(__file__).resolve().parent
 
@@ -50,6 +52,11 @@ def _row(figure: str, value: float, unit: str, reference: str = "", ref_value=No
             "reference_value": ref_value, "ratio": ratio, "target": target, "met": met}
 
 
+def _judged(key: str, value: float) -> tuple[str, bool]:
+    """The rule text of target ``key`` and whether ``value`` meets it."""
+    return TARGETS[key].text, TARGETS[key].met(value)
+
+
 def summary_rows(result: dict) -> list[dict]:
     """The headline figures of a run of both scripts, with references and targets."""
     rows = []
@@ -64,13 +71,14 @@ def summary_rows(result: dict) -> list[dict]:
         us = ref["ours_us"] if ref else law["ntv"]["us"]
         target, met = "", None
         if n == 3:
-            target, met = "<= 5 us", us <= 5.0
+            target, met = _judged("ntv_n3_us", us)
         elif n == 10:
-            target, met = "< 300 us", us < 300.0
+            target, met = _judged("ntv_n10_us", us)
         if ref:
-            target += (", " if target else "") + "ratio < 1"
             # judged, and shown, on the median of the per-round ratios (paired_ratio)
-            met = (met is not False) and ref["ratio"] < 1.0
+            rule, ok = _judged("sympy_ratio", ref["ratio"])
+            target += (", " if target else "") + rule
+            met = (met is not False) and ok
             rows.append(_row(f"NTV law n={n} (interleaved)", us, "us",
                              "sympy phi_n, lambdified", ref["sympy_us"], target, met,
                              ratio=ref["ratio"]))
@@ -80,9 +88,10 @@ def summary_rows(result: dict) -> list[dict]:
         rows.append(_row(f"observer step n={n}", law["observer"]["us"], "us"))
     if "10" in laws["laws"]:
         s = laws["laws"]["10"]["setup_ntv_cold"]["s"]
-        rows.append(_row("NTV set-up n=10", s, "s", target="< 1 s", met=s < 1.0))
+        rows.append(_row("NTV set-up n=10", s, "s", "", None, *_judged("ntv_n10_setup_s", s)))
     g = laws["growth"]["ntv"]
-    rows.append(_row("growth of the NTV law in n", g, "exponent", target="<= 3", met=g <= 3.0))
+    rows.append(_row("growth of the NTV law in n", g, "exponent", "", None,
+                     *_judged("growth_exponent", g)))
     b = laws["batch"]
     rows.append(_row(f"batch, {b['n_traj']} trajectories", b["batch_traj_steps_per_s"],
                      "traj-steps/s", "single runs", b["single_traj_steps_per_s"]))
@@ -90,9 +99,10 @@ def summary_rows(result: dict) -> list[dict]:
         pp = loop[f"pingpong_{ex}"]["round_trips_per_s"]
         for case, what in (("ex1", "Example 1"), ("ex2", "Example 2")):
             r = loop[f"lockstep_{case}_{ex}"]["steps_per_s"]
-            tgt = ">= 0.6" if (case, ex) == ("ex1", "events") else ""
+            tgt, met = (_judged("lockstep_vs_pingpong", r / pp) if (case, ex) == ("ex1", "events")
+                        else ("", None))
             rows.append(_row(f"lockstep {what}, {ex}", r, "steps/s", f"ping-pong, {ex}", pp, tgt,
-                             r / pp >= 0.6 if tgt else None))
+                             met))
     if "lockstep_ex1_events_best_effort" in loop:
         pp = loop["pingpong_events_best_effort"]["round_trips_per_s"]
         r = loop["lockstep_ex1_events_best_effort"]["steps_per_s"]
@@ -104,40 +114,40 @@ def summary_rows(result: dict) -> list[dict]:
             continue
         r, ref = loop[key], loop.get(bare, {})
         kilo = key.startswith("realtime_1000hz")
-        rows.append(_row(f"{key} jitter p99", r["jitter_p99_ms"], "ms", f"{bare} p99",
-                         ref.get("jitter_p99_ms"), "< 0.3 ms" if kilo else "",
-                         r["jitter_p99_ms"] < 0.3 if kilo else None))
-        rows.append(_row(f"{key} missed periods", 100.0 * r["missed_fraction"], "%",
+        jitter, missed = r["jitter_p99_ms"], 100.0 * r["missed_fraction"]
+        rows.append(_row(f"{key} jitter p99", jitter, "ms", f"{bare} p99",
+                         ref.get("jitter_p99_ms"),
+                         *(_judged("jitter_p99_ms", jitter) if kilo else ("", None))))
+        rows.append(_row(f"{key} missed periods", missed, "%",
                          f"{bare} missed", 100.0 * ref["missed_fraction"] if ref else None,
-                         "< 0.5 %" if kilo else "", r["missed_fraction"] < 0.005 if kilo else None))
+                         *(_judged("missed_percent", missed) if kilo else ("", None))))
         for q in ("p50", "p99"):
             if f"latency.{q}_ms" in r:
                 rows.append(_row(f"{key} latency {q}", r[f"latency.{q}_ms"], "ms"))
     for key in sorted(k for k in loop if k.startswith("recorder_")):
         rec = loop[key]
-        rows.append(_row(f"{key} lost", rec["lost"], "messages", target="0",
-                         met=rec["lost"] == 0))
+        rows.append(_row(f"{key} lost", rec["lost"], "messages", "", None,
+                         *_judged("recorder_lost", rec["lost"])))
     rows += realtime_rows(result)
     bare = loop["bare_rclpy_node_rss_mb"]
     for node in ("plant", "controller", "observer"):
         rss = loop["lockstep_ex2_events"][f"rss_mb_{node}"]
         rows.append(_row(f"RSS {node} after start-up", rss, "MB", "bare rclpy node", bare,
-                         "ratio <= 1.5", rss / bare <= 1.5))
+                         *_judged("rss_ratio", rss / bare)))
     soak = loop.get("soak_120s")
     if soak:
         for node in ("plant", "controller", "recorder"):
             gr = soak[node]["growth_mb"]
-            rows.append(_row(f"soak 120 s: {node} RSS growth", gr, "MB",
-                             target="slope < 5 MB / 10 min",
-                             met=soak[node]["slope_mb_per_10min"] < 5.0))
+            rows.append(_row(f"soak 120 s: {node} RSS growth", gr, "MB", "", None,
+                             *_judged("soak_growth", soak[node]["slope_mb_per_10min"])))
         rows.append(_row("soak 120 s: state samples lost by the recorder",
-                         soak["state_samples_lost"], "samples", target="0",
-                         met=soak["state_samples_lost"] == 0))
+                         soak["state_samples_lost"], "samples", "", None,
+                         *_judged("soak_lost", soak["state_samples_lost"])))
     return rows
 
 
 def realtime_rows(result: dict) -> list[dict]:
-    """Issue 12's rows: real-time accuracy with and without latency compensation, the
+    """bench_realtime.py's rows: real-time accuracy with and without latency compensation, the
     plant's timer against the bare timer, the loop latency against one period, the
     one-process lockstep loop against the two-process ping-pong (only with a
     ``bench_realtime.py`` run in ``result``).
@@ -146,14 +156,14 @@ def realtime_rows(result: dict) -> list[dict]:
     if not rt:
         return []
     rows = []
-    for case, what, bound in (("ex1", "Example 1", 1e-8), ("ex2", "Example 2", 1e-4)):
+    for case, what in (("ex1", "Example 1"), ("ex2", "Example 2")):
         on, off = rt.get(f"{case}_model_input"), rt.get(f"{case}_none_input")
         if not on or "norm_x_at_tp" not in on:
             continue
         ref = off.get("norm_x_at_tp") if off else None
         v = on["norm_x_at_tp"]
         rows.append(_row(f"realtime {what} norm_x_at_tp", v, "", "latency.compensation: none",
-                         ref, f"<= {bound:g}", v <= bound))
+                         ref, *_judged(f"realtime_{case}_norm", v)))
         rows.append(_row(f"realtime {what} matched samples", on["matched"], "samples",
                          "without compensation", off["matched"] if off else None))
         rows.append(_row(f"realtime {what} samples published", on["samples"], "samples",
@@ -170,23 +180,23 @@ def realtime_rows(result: dict) -> list[dict]:
     r, bare = loop.get("realtime_1000hz", {}), loop.get("bare_timer_1000hz", {})
     if "jitter_p99_ms" in r and bare.get("jitter_p99_ms"):
         ratio = r["jitter_p99_ms"] / bare["jitter_p99_ms"]
-        rows.append(_row("realtime_1000hz jitter p99 / bare timer", ratio, "x",
-                         target="ratio <= 1.2", met=ratio <= 1.2))
+        rows.append(_row("realtime_1000hz jitter p99 / bare timer", ratio, "x", "", None,
+                         *_judged("realtime_jitter_ratio", ratio)))
     if "missed_fraction" in r and "missed_fraction" in bare:
         ours, theirs = r["missed_fraction"], bare["missed_fraction"]
         ratio = ours / theirs if theirs else (1.0 if ours == 0 else float("inf"))
-        rows.append(_row("realtime_1000hz missed periods / bare timer", ratio, "x",
-                         target="ratio <= 1.2", met=ratio <= 1.2))
+        rows.append(_row("realtime_1000hz missed periods / bare timer", ratio, "x", "", None,
+                         *_judged("realtime_missed_ratio", ratio)))
     if "latency.p99_ms" in r:
         lat = r["latency.p99_ms"]
-        rows.append(_row("realtime_1000hz latency p99 vs one period", lat, "ms",
-                         target="< 1 ms", met=lat < 1.0))
+        rows.append(_row("realtime_1000hz latency p99 vs one period", lat, "ms", "", None,
+                         *_judged("realtime_latency_ms", lat)))
     comp = loop.get("lockstep_ex1_events_composed")
     if comp:
         pp = loop["pingpong_events"]["round_trips_per_s"]
         v = comp["steps_per_s"]
         rows.append(_row("composed lockstep Example 1", v, "steps/s", "ping-pong, events", pp,
-                         ">= 1.5", v / pp >= 1.5))
+                         *_judged("composed_vs_pingpong", v / pp)))
     return rows
 
 

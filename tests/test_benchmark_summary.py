@@ -205,3 +205,18 @@ def test_issue12_figure_across_its_target_is_missed(path, value, figure, run):
     d[last] = value
     rows = _rows(run, result)
     assert [f for f, r in rows.items() if r["met"] is False] == [figure]
+
+
+def test_the_targets_are_stated_once_and_the_docs_copy_is_current(run):
+    """docs/BENCHMARKS.md's table is benchmarks/targets.py's (the table run.py judges with),
+    and every target the docs' summary names is one of it.
+    """
+    import re
+    targets = sys.modules[run.TARGETS["ntv_n3_us"].__module__]
+    doc = (ROOT / "docs" / "BENCHMARKS.md").read_text()
+    assert targets.render(doc) == doc, "run: python benchmarks/targets.py --write"
+    summary = doc[doc.index("## Summary"):doc.index("## 1.")]
+    rows = [line.split("|") for line in summary.splitlines() if line.startswith("| ")]
+    assert rows[0][3].strip() == "targets"
+    named = {key for row in rows[1:] for key in re.findall(r"`([a-z0-9_]+)`", row[3])}
+    assert named and named <= set(targets.TARGETS), named - set(targets.TARGETS)
