@@ -52,9 +52,11 @@ def _row(figure: str, value: float, unit: str, reference: str = "", ref_value=No
             "reference_value": ref_value, "ratio": ratio, "target": target, "met": met}
 
 
-def _judged(key: str, value: float) -> tuple[str, bool]:
-    """The rule text of target ``key`` and whether ``value`` meets it."""
-    return TARGETS[key].text, TARGETS[key].met(value)
+def _judged(key: str, value: float) -> dict:
+    """``target`` (the rule text of target ``key``) and ``met`` (whether ``value`` meets it),
+    the keyword arguments of :func:`_row`.
+    """
+    return {"target": TARGETS[key].text, "met": TARGETS[key].met(value)}
 
 
 def summary_rows(result: dict) -> list[dict]:
@@ -70,15 +72,14 @@ def summary_rows(result: dict) -> list[dict]:
         # the figure shown: timed interleaved with the sympy reference where there is one
         us = ref["ours_us"] if ref else law["ntv"]["us"]
         target, met = "", None
-        if n == 3:
-            target, met = _judged("ntv_n3_us", us)
-        elif n == 10:
-            target, met = _judged("ntv_n10_us", us)
+        if n in (3, 10):
+            t = TARGETS["ntv_n3_us" if n == 3 else "ntv_n10_us"]
+            target, met = t.text, t.met(us)
         if ref:
             # judged, and shown, on the median of the per-round ratios (paired_ratio)
-            rule, ok = _judged("sympy_ratio", ref["ratio"])
-            target += (", " if target else "") + rule
-            met = (met is not False) and ok
+            t = TARGETS["sympy_ratio"]
+            target += (", " if target else "") + t.text
+            met = (met is not False) and t.met(ref["ratio"])
             rows.append(_row(f"NTV law n={n} (interleaved)", us, "us",
                              "sympy phi_n, lambdified", ref["sympy_us"], target, met,
                              ratio=ref["ratio"]))
@@ -88,10 +89,10 @@ def summary_rows(result: dict) -> list[dict]:
         rows.append(_row(f"observer step n={n}", law["observer"]["us"], "us"))
     if "10" in laws["laws"]:
         s = laws["laws"]["10"]["setup_ntv_cold"]["s"]
-        rows.append(_row("NTV set-up n=10", s, "s", "", None, *_judged("ntv_n10_setup_s", s)))
+        rows.append(_row("NTV set-up n=10", s, "s", **_judged("ntv_n10_setup_s", s)))
     g = laws["growth"]["ntv"]
-    rows.append(_row("growth of the NTV law in n", g, "exponent", "", None,
-                     *_judged("growth_exponent", g)))
+    rows.append(_row("growth of the NTV law in n", g, "exponent",
+                     **_judged("growth_exponent", g)))
     b = laws["batch"]
     rows.append(_row(f"batch, {b['n_traj']} trajectories", b["batch_traj_steps_per_s"],
                      "traj-steps/s", "single runs", b["single_traj_steps_per_s"]))
@@ -99,10 +100,10 @@ def summary_rows(result: dict) -> list[dict]:
         pp = loop[f"pingpong_{ex}"]["round_trips_per_s"]
         for case, what in (("ex1", "Example 1"), ("ex2", "Example 2")):
             r = loop[f"lockstep_{case}_{ex}"]["steps_per_s"]
-            tgt, met = (_judged("lockstep_vs_pingpong", r / pp) if (case, ex) == ("ex1", "events")
-                        else ("", None))
-            rows.append(_row(f"lockstep {what}, {ex}", r, "steps/s", f"ping-pong, {ex}", pp, tgt,
-                             met))
+            judged = (_judged("lockstep_vs_pingpong", r / pp) if (case, ex) == ("ex1", "events")
+                      else {})
+            rows.append(_row(f"lockstep {what}, {ex}", r, "steps/s", f"ping-pong, {ex}", pp,
+                             **judged))
     if "lockstep_ex1_events_best_effort" in loop:
         pp = loop["pingpong_events_best_effort"]["round_trips_per_s"]
         r = loop["lockstep_ex1_events_best_effort"]["steps_per_s"]
@@ -117,32 +118,32 @@ def summary_rows(result: dict) -> list[dict]:
         jitter, missed = r["jitter_p99_ms"], 100.0 * r["missed_fraction"]
         rows.append(_row(f"{key} jitter p99", jitter, "ms", f"{bare} p99",
                          ref.get("jitter_p99_ms"),
-                         *(_judged("jitter_p99_ms", jitter) if kilo else ("", None))))
+                         **(_judged("jitter_p99_ms", jitter) if kilo else {})))
         rows.append(_row(f"{key} missed periods", missed, "%",
                          f"{bare} missed", 100.0 * ref["missed_fraction"] if ref else None,
-                         *(_judged("missed_percent", missed) if kilo else ("", None))))
+                         **(_judged("missed_percent", missed) if kilo else {})))
         for q in ("p50", "p99"):
             if f"latency.{q}_ms" in r:
                 rows.append(_row(f"{key} latency {q}", r[f"latency.{q}_ms"], "ms"))
     for key in sorted(k for k in loop if k.startswith("recorder_")):
         rec = loop[key]
-        rows.append(_row(f"{key} lost", rec["lost"], "messages", "", None,
-                         *_judged("recorder_lost", rec["lost"])))
+        rows.append(_row(f"{key} lost", rec["lost"], "messages",
+                         **_judged("recorder_lost", rec["lost"])))
     rows += realtime_rows(result)
     bare = loop["bare_rclpy_node_rss_mb"]
     for node in ("plant", "controller", "observer"):
         rss = loop["lockstep_ex2_events"][f"rss_mb_{node}"]
         rows.append(_row(f"RSS {node} after start-up", rss, "MB", "bare rclpy node", bare,
-                         *_judged("rss_ratio", rss / bare)))
+                         **_judged("rss_ratio", rss / bare)))
     soak = loop.get("soak_120s")
     if soak:
         for node in ("plant", "controller", "recorder"):
             gr = soak[node]["growth_mb"]
-            rows.append(_row(f"soak 120 s: {node} RSS growth", gr, "MB", "", None,
-                             *_judged("soak_growth", soak[node]["slope_mb_per_10min"])))
+            rows.append(_row(f"soak 120 s: {node} RSS growth", gr, "MB",
+                             **_judged("soak_growth", soak[node]["slope_mb_per_10min"])))
         rows.append(_row("soak 120 s: state samples lost by the recorder",
-                         soak["state_samples_lost"], "samples", "", None,
-                         *_judged("soak_lost", soak["state_samples_lost"])))
+                         soak["state_samples_lost"], "samples",
+                         **_judged("soak_lost", soak["state_samples_lost"])))
     return rows
 
 
@@ -163,7 +164,7 @@ def realtime_rows(result: dict) -> list[dict]:
         ref = off.get("norm_x_at_tp") if off else None
         v = on["norm_x_at_tp"]
         rows.append(_row(f"realtime {what} norm_x_at_tp", v, "", "latency.compensation: none",
-                         ref, *_judged(f"realtime_{case}_norm", v)))
+                         ref, **_judged(f"realtime_{case}_norm", v)))
         rows.append(_row(f"realtime {what} matched samples", on["matched"], "samples",
                          "without compensation", off["matched"] if off else None))
         rows.append(_row(f"realtime {what} samples published", on["samples"], "samples",
@@ -180,23 +181,23 @@ def realtime_rows(result: dict) -> list[dict]:
     r, bare = loop.get("realtime_1000hz", {}), loop.get("bare_timer_1000hz", {})
     if "jitter_p99_ms" in r and bare.get("jitter_p99_ms"):
         ratio = r["jitter_p99_ms"] / bare["jitter_p99_ms"]
-        rows.append(_row("realtime_1000hz jitter p99 / bare timer", ratio, "x", "", None,
-                         *_judged("realtime_jitter_ratio", ratio)))
+        rows.append(_row("realtime_1000hz jitter p99 / bare timer", ratio, "x",
+                         **_judged("realtime_jitter_ratio", ratio)))
     if "missed_fraction" in r and "missed_fraction" in bare:
         ours, theirs = r["missed_fraction"], bare["missed_fraction"]
         ratio = ours / theirs if theirs else (1.0 if ours == 0 else float("inf"))
-        rows.append(_row("realtime_1000hz missed periods / bare timer", ratio, "x", "", None,
-                         *_judged("realtime_missed_ratio", ratio)))
+        rows.append(_row("realtime_1000hz missed periods / bare timer", ratio, "x",
+                         **_judged("realtime_missed_ratio", ratio)))
     if "latency.p99_ms" in r:
         lat = r["latency.p99_ms"]
-        rows.append(_row("realtime_1000hz latency p99 vs one period", lat, "ms", "", None,
-                         *_judged("realtime_latency_ms", lat)))
+        rows.append(_row("realtime_1000hz latency p99 vs one period", lat, "ms",
+                         **_judged("realtime_latency_ms", lat)))
     comp = loop.get("lockstep_ex1_events_composed")
     if comp:
         pp = loop["pingpong_events"]["round_trips_per_s"]
         v = comp["steps_per_s"]
         rows.append(_row("composed lockstep Example 1", v, "steps/s", "ping-pong, events", pp,
-                         *_judged("composed_vs_pingpong", v / pp)))
+                         **_judged("composed_vs_pingpong", v / pp)))
     return rows
 
 
