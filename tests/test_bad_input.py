@@ -338,9 +338,9 @@ def _random_double(rng: random.Random) -> float:
 
 
 _VALUE_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
-               "double": ParameterType.PARAMETER_DOUBLE,
-               "string": ParameterType.PARAMETER_STRING,
-               "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
+                "double": ParameterType.PARAMETER_DOUBLE,
+                "string": ParameterType.PARAMETER_STRING,
+                "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
 
 
 def _random_value(rng: random.Random, value_type: str | None = None) -> ParameterValue:

@@ -80,7 +80,6 @@ PARAMS = (SETPOINT, TIMES, VALUES, SINE_AMPLITUDE, SINE_FREQUENCY, SINE_OFFSET, 
           STREAM_GAP)
 
 
-
 def first_sample_at(t: float, rate_hz: Optional[float]) -> float:
     """The first sample time k / rate_hz >= t (t itself without a sample grid)."""
     if rate_hz is None:

@@ -3,7 +3,7 @@
 Each law module declares a :class:`pt_core.control.LawSpec` (its name, its parameters with
 their rules, whether it has a tp, how to build it from the controller's parameters); this
 table is the only list of them.  Adding a law is a new module with its ``LAW``, its tests,
-and one entry below (``docs/architecture.md``, "Adding a law").
+and one entry below (``docs/architecture.md``, "Adding a control law").
 """
 
 from __future__ import annotations
