@@ -1,4 +1,4 @@
-"""Setpoints and trajectories: the reference r(t) for x1 and the law on the error (issue 11).
+"""Setpoints and trajectories: the reference r(t) for x1 and the law on the error.
 
 For the chain x_i' = x_(i+1), x_n' = a.x + u, a reference r(t) with derivatives
 r', ..., r^(n) gives the error e_i = x_i - r^(i-1) and the law
@@ -13,7 +13,9 @@ regulation loop of the paper, e_n' = -phi_n(e, tau), so every segment reaches e 
 its start + tp as the regulation case does from the shifted initial state e(start).
 The sliding-mode law builds s on e (its bound dbar stays a bound on |F(x, t)|, so it is
 evaluated on x); output feedback runs the same law on xhat - r (the observer does not
-change).  A setpoint is a reference with zero derivatives.
+change).  A setpoint is a reference with zero derivatives.  Only a law whose
+:class:`pt_core.control.LawSpec` says ``tracks`` (a :class:`pt_core.control.TrackingLaw`)
+takes a reference.
 
 Where the segments come from (the latest start wins):
 
@@ -40,14 +42,15 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping, Optional, Sequence
 
+from . import registry
 from .control import ControlOutput, check_state_length, saturate
 from .params import ParamSpec
 
 __all__ = ["PARAMS", "SETPOINT", "TIMES", "VALUES", "SINE_AMPLITUDE", "SINE_FREQUENCY",
-           "SINE_OFFSET", "SINE_PHASE", "STREAM_GAP", "TRACKING_LAWS", "Segment", "Reference",
+           "SINE_OFFSET", "SINE_PHASE", "STREAM_GAP", "Segment", "Reference",
            "ReferenceStream", "Tracking", "with_reference", "continue_controller",
            "first_sample_at", "stream_labels", "check_reference", "is_trivial",
-           "reference_along"]
+           "reference_along", "untracked_cause"]
 
 SETPOINT = ParamSpec("reference.setpoint", "double", 0.0,
                      "Setpoint of x1 from t = 0 (0 = regulate to 0, as the paper); a change at "
@@ -76,9 +79,6 @@ STREAM_GAP = ParamSpec("reference.stream_gap", "double", 0.5,
 PARAMS = (SETPOINT, TIMES, VALUES, SINE_AMPLITUDE, SINE_FREQUENCY, SINE_OFFSET, SINE_PHASE,
           STREAM_GAP)
 
-#: Laws that track a reference (the others are asymptotic baselines of the paper's figures).
-TRACKING_LAWS = ("ntv", "smc")
-
 
 def first_sample_at(t: float, rate_hz: Optional[float]) -> float:
     """The first sample time k / rate_hz >= t (t itself without a sample grid)."""
@@ -95,6 +95,14 @@ def first_sample_at(t: float, rate_hz: Optional[float]) -> float:
 def stream_labels(n: int, derivatives: bool) -> list[str]:
     """Layout labels of a ``reference`` message: ``t,r`` or ``t,r,r_d1,...,r_dn``."""
     return ["t", "r"] + ([f"r_d{i}" for i in range(1, n + 1)] if derivatives else [])
+
+
+def untracked_cause(law_name: str) -> Optional[str]:
+    """None when the law ``law_name`` tracks a reference; else why a reference for it is
+    refused, ``"law_<name>_cannot_track"`` (the controller drops a ``reference`` topic
+    sample with this cause; :func:`check_reference` refuses ``reference.*`` by the same rule).
+    """
+    return None if registry.law(law_name).tracks else f"law_{law_name}_cannot_track"
 
 
 def check_reference(p: Mapping[str, Any]) -> None:
@@ -121,9 +129,10 @@ def check_reference(p: Mapping[str, Any]) -> None:
     if p["reference.sine.amplitude"] > 0.0 and (times or p["reference.setpoint"] != 0.0):
         raise ValueError("reference.sine.amplitude: a sine reference excludes reference.times "
                          "and a start-up reference.setpoint (give one source)")
-    if not is_trivial(p) and p["law"] not in TRACKING_LAWS:
+    if not is_trivial(p) and untracked_cause(p["law"]) is not None:
+        tracking = [name for name, spec in registry.LAWS.items() if spec.tracks]
         raise ValueError(f"reference: law {p['law']!r} does not track a reference (one of "
-                         f"{list(TRACKING_LAWS)}); leave reference.* at their defaults")
+                         f"{tracking}); leave reference.* at their defaults")
 
 
 def is_trivial(p: Mapping[str, Any]) -> bool:
@@ -136,13 +145,13 @@ def is_trivial(p: Mapping[str, Any]) -> bool:
 class Segment:
     """One segment of the reference: from ``start`` on, tau = t - start.
 
-    ``kind`` is ``"setpoint"`` (``value``: the setpoint), ``"sine"`` or ``"stream"``
+    ``source`` is ``"setpoint"`` (``value``: the setpoint), ``"sine"`` or ``"stream"``
     (``value``: the time of the stream's first sample); ``start`` is None while it waits
     for its first sample.
     """
 
     start: Optional[float]
-    kind: str
+    source: str
     value: float = 0.0
     runtime: bool = False
 
@@ -257,7 +266,7 @@ class Reference:
         best = None
         for s in self.segments:
             if s.start is None:
-                if s.kind == "stream" and t < s.value:
+                if s.source == "stream" and t < s.value:
                     continue  # its first sample is not due yet
                 s.start = t
             if s.start <= t and (best is None or s.start >= best.start):
@@ -268,9 +277,9 @@ class Reference:
     def values(self, seg: Segment, t: float) -> tuple[float, ...]:
         """``(r, r', ..., r^(n))`` at t in segment ``seg``."""
         n = self.n
-        if seg.kind == "setpoint":
+        if seg.source == "setpoint":
             return (seg.value,) + (0.0,) * n
-        if seg.kind == "stream":
+        if seg.source == "stream":
             r = self.stream.at(t)
             return r if r is not None else (0.0,) * (n + 1)
         p = self.p
@@ -286,11 +295,12 @@ class Reference:
 
 
 class Tracking:
-    """A law of :data:`TRACKING_LAWS` on the error e = x - (r, r', .., r^(n-1)), in tau.
+    """A law that tracks (:class:`pt_core.control.TrackingLaw`) on the error
+    e = x - (r, r', .., r^(n-1)), in tau.
 
     Parameters
     ----------
-    law : NTVStateFeedback or PTSlidingMode
+    law : TrackingLaw
         The law as built from the same parameters (its tp, guard, gains, u_max).
     reference : Reference
 
@@ -315,7 +325,9 @@ class Tracking:
         return getattr(self.law, name)
 
     def compute(self, t: float, x: Sequence[float]) -> ControlOutput:
-        """u = -a.x + r^(n) - phi_n(e, tau) (NTV); the SMC law with s on e, + r^(n)."""
+        """The law's ``error_law`` at tau, e (NTV: u = -a.x + r^(n) - phi_n(e, tau)), with
+        the actuator limit.
+        """
         check_state_length(x, self.n)
         ref = self.reference
         seg = ref.segment(t)

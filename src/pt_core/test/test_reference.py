@@ -1,4 +1,4 @@
-"""Setpoints and trajectories (pt_core.reference, issue 11) against independent references:
+"""Setpoints and trajectories (pt_core.reference) against independent references:
 sympy's derivation of the n = 2 laws on the error, solve_ivp's regulation loop from the
 shifted initial state, the analytic sine.
 """
@@ -6,6 +6,8 @@ shifted initial state, the analytic sine.
 from __future__ import annotations
 
 import math
+import random
+import re
 
 import numpy as np
 import pytest
@@ -14,7 +16,8 @@ import sympy as sp
 from pt_core.config import ClosedLoopConfig, build_controller
 from pt_core.nodes import resolve_params
 from pt_core.paramfile import load_params_file
-from pt_core.reference import Tracking, first_sample_at
+from pt_core.reference import Tracking, first_sample_at, untracked_cause
+from pt_core.registry import LAWS, law_names
 from pt_core.simulate import simulate_continuous, simulate_sampled
 
 A2 = [0.7, -0.3]          # a non-zero system vector: the law's -a.x must be the state's
@@ -238,6 +241,24 @@ def test_bad_reference_parameters_rejected_with_the_rule(ctrl, words):
         assert w in str(exc.value), str(exc.value)
 
 
+@pytest.mark.parametrize("name", law_names())
+def test_a_reference_is_taken_only_by_a_law_that_tracks(name, law_params, seed):
+    """The registry's ``tracks`` decides, for parameters and topic samples alike: a law that
+    tracks is wrapped in Tracking; any other refuses ``reference.setpoint`` naming the rule.
+    """
+    p = law_params(name, max(2, LAWS[name].min_order), random.Random(seed),
+                   **{"reference.setpoint": 1.0})
+    tracking = [nm for nm, spec in LAWS.items() if spec.tracks]
+    if LAWS[name].tracks:
+        assert untracked_cause(name) is None
+        assert isinstance(build_controller(p), Tracking)
+    else:
+        assert untracked_cause(name) == f"law_{name}_cannot_track"
+        with pytest.raises(ValueError, match=re.escape(
+                f"reference: law {name!r} does not track a reference (one of {tracking})")):
+            build_controller(p)
+
+
 def test_default_reference_is_the_bare_law():
     law = build_controller(resolve_params("controller", COMMON2))
     assert not isinstance(law, Tracking)
@@ -250,12 +271,12 @@ def test_stream_segments_latest_sample_and_a_new_stream_after_a_pause():
     law = build_controller(resolve_params("controller", {**COMMON2, "tp": 1.0,
                                                          "reference.setpoint": 0.5}))
     ref = law.reference
-    assert ref.segment(0.2).kind == "setpoint" and ref.segment(0.2).start == 0.0
+    assert ref.segment(0.2).source == "setpoint" and ref.segment(0.2).start == 0.0
     for t in (1.0, 1.1, 1.2):
         ref.add_stream_sample(t, [t, 1.0, 0.0])
-    assert ref.segment(0.999).kind == "setpoint"     # not due yet: the setpoint holds
+    assert ref.segment(0.999).source == "setpoint"     # not due yet: the setpoint holds
     seg = ref.segment(1.15)
-    assert seg.kind == "stream" and seg.start == 1.15
+    assert seg.source == "stream" and seg.start == 1.15
     assert ref.values(seg, 1.15) == (1.1, 1.0, 0.0)
     ref.add_stream_sample(1.3, [7.0])                # t,r: zero derivatives
     assert ref.values(ref.segment(1.35), 1.35) == (7.0, 0.0, 0.0)
