@@ -56,6 +56,7 @@ class RosTestEnv:
         self.env.update(ROS_DOMAIN_ID=str(self.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                         ROS_HOME=str(self.tmp / "ros_home"), PYTHONUNBUFFERED="1")
         self.procs: list[subprocess.Popen] = []
+        self._clients: dict = {}
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=self.domain)
         self.node = Node("test_probe", context=self.ctx)
@@ -132,14 +133,28 @@ class RosTestEnv:
             if cond is not None and cond():
                 return
 
+    def client(self, srv_type, service: str, timeout: float = 20.0):
+        """The probe's client of ``service``, made once, ready and settled
+        (:func:`pt_ros_common.services.ready_and_settled`) before its first use.
+        """
+        from pt_ros_common.services import ready_and_settled
+        key = (srv_type, service)
+        if key not in self._clients:
+            cli = self.node.create_client(srv_type, service)
+            self.spin_until(ready_and_settled(cli), timeout + 5.0, f"service {service}")
+            self._clients[key] = cli
+        return self._clients[key]
+
+    def call(self, srv_type, service: str, request, timeout: float = 20.0):
+        """Call ``service`` and return its answer (fail on timeout)."""
+        fut = self.client(srv_type, service, timeout).call_async(request)
+        self.spin_until(fut.done, timeout, f"answer of {service}")
+        return fut.result()
+
     def call_trigger(self, service: str, timeout: float = 20.0) -> str:
         """Call a std_srvs/Trigger service (e.g. ``/plant/reset``) and return its message."""
         from std_srvs.srv import Trigger
-        cli = self.node.create_client(Trigger, service)
-        self.spin_until(cli.service_is_ready, timeout, f"service {service}")
-        fut = cli.call_async(Trigger.Request())
-        self.spin_until(fut.done, timeout, f"answer of {service}")
-        res = fut.result()
+        res = self.call(Trigger, service, Trigger.Request(), timeout)
         assert res.success, res.message
         return res.message
 
@@ -148,14 +163,10 @@ class RosTestEnv:
         (``lifecycle_msgs.msg.Transition.TRANSITION_*``) and fail unless it succeeds.
         """
         from lifecycle_msgs.srv import ChangeState
-        cli = self.node.create_client(ChangeState, f"{node}/change_state")
-        self.spin_until(cli.service_is_ready, timeout, f"{node}/change_state")
         req = ChangeState.Request()
         req.transition.id = transition_id
-        fut = cli.call_async(req)
-        self.spin_until(fut.done, timeout, f"the answer of {node}/change_state")
-        assert fut.result().success, f"transition {transition_id} of {node} refused"
-        self.node.destroy_client(cli)
+        res = self.call(ChangeState, f"{node}/change_state", req, timeout)
+        assert res.success, f"transition {transition_id} of {node} refused"
 
     def wait_matched(self, subs: list, timeout: float = 30.0, settle: float = 1.0) -> None:
         """Wait until every probe subscription is matched with at least one publisher.

@@ -131,17 +131,14 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     status = ros.collect(f"/{SIM}/status")
     start_robot(ros, params)
     ros.wait_matched([b.sub for b in states.values()] + [status.sub])
-    cli = ros.node.create_client(SetParameters, "/joint2/controller/set_parameters")
-    ros.spin_until(cli.service_is_ready, 20.0, "/joint2/controller/set_parameters")
+    ros.client(SetParameters, "/joint2/controller/set_parameters")   # ready before the run
     ros.call_trigger(f"/{SIM}/reset")
     ros.spin_until(lambda: len(states["joint2"]) and states["joint2"][-1].data[0] >= 0.5,
                    60.0, "t = 0.5 s")
     req = SetParameters.Request(parameters=[Parameter(
         name="reference.setpoint",
         value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.3))])
-    fut = cli.call_async(req)
-    ros.spin_until(fut.done, 20.0, "the parameter change")
-    assert fut.result().results[0].successful
+    assert ros.call(SetParameters, "/joint2/controller/set_parameters", req).results[0].successful
     changed_at = states["joint2"][-1].data[0]
     ros.spin_until(lambda: len(status) and status[-1].data[2] == 1.0, 90.0, "the episode")
     ros.spin_until(lambda: states["joint2"][-1].data[0] == 3.0, 20.0, "the last sample")

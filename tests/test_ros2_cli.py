@@ -24,7 +24,7 @@ from cli_harness import assert_clean, started_pids, wait_status
 from pt_bag.bag_io import read_array
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG, derived_params, start_process, wait_diagnostics
+from ros_harness import CONFIG, derived_params, spin_for, start_process, wait_diagnostics
 
 EXAMPLES = {"1": "example1_ntv", "2": "example2_output_feedback", "3": "example3_smc_tp2"}
 
@@ -119,22 +119,26 @@ def _short_example1(ros):
 
 
 @contextmanager
-def _paused(cli, launch, status):
+def _paused(cli, launch, *boxes):
     """The lockstep loop held at one sample (the plant SIGSTOPped; the controller answers
-    nothing new) while the body runs CLI calls, which take seconds each on a loaded machine;
-    yields the sample time the plant stopped at (every status it published has arrived).
+    nothing new) while the body runs CLI calls, which take seconds each on a loaded machine.
+
+    Entered once no message has come on any of ``boxes`` for 0.5 s.  What the probe has
+    then is not always all that was sent: a sample the stopped plant must re-send (reliable,
+    lost on a loaded machine) comes only after it resumes; so a test bounds what happened
+    during the pause by the controller's messages, which keeps running.
     """
     (plant,) = started_pids(cli.output(launch), "plant_node")
     os.kill(plant, signal.SIGSTOP)
     try:
-        seen = [len(status), time.monotonic()]
+        seen = [sum(map(len, boxes)), time.monotonic()]
 
-        def quiet() -> bool:   # no status for 0.5 s: what was in flight has arrived
-            if len(status) != seen[0]:
-                seen[:] = [len(status), time.monotonic()]
+        def quiet() -> bool:   # nothing for 0.5 s: what was in flight has arrived
+            if sum(map(len, boxes)) != seen[0]:
+                seen[:] = [sum(map(len, boxes)), time.monotonic()]
             return time.monotonic() - seen[1] > 0.5
-        cli.ros.spin_until(quiet, 30.0, "the paused plant's last status")
-        yield status[-1].data[0]
+        cli.ros.spin_until(quiet, 30.0, "the paused loop's last messages")
+        yield
     finally:
         os.kill(plant, signal.SIGCONT)
 
@@ -144,10 +148,14 @@ def test_param_set_refuses_with_the_rule_and_a_change_acts_at_the_next_sample(cl
     bag = cli.ros.tmp / "bag"
     status = cli.ros.collect("/plant/status")
     p = cli.launch(f"config:={params}", "record:=true", f"bag:={bag}")
+    control = cli.ros.collect("/control")
     wait_status(cli.ros, status, lambda d: d[0] > 0.5, 120.0, "t = 0.5")
-    with _paused(cli, p, status) as t_held:
+    with _paused(cli, p, status, control):
+        before = control[-1].data[0]   # answered with the old k
         res = cli.run("param", "set", "/controller", "ntv.k", "8.0")
         assert res.stdout.strip() == "Set parameter successful", res.stdout + res.stderr
+        spin_for(cli.ros, 0.5)
+        after = control[-1].data[0]    # the last answer before the loop resumes
     wait_status(cli.ros, status, _done, 180.0, "the episode to end")
     res = cli.run("param", "set", "/controller", "ntv.k", "2.0")
     said = res.stdout + res.stderr   # upstream: the refusal on stderr, and exit code 0
@@ -156,13 +164,14 @@ def test_param_set_refuses_with_the_rule_and_a_change_acts_at_the_next_sample(cl
     assert "Double value is: 8.0" in got.stdout, got.stdout + got.stderr
     rc, _ = cli.interrupt(p)
     assert rc == 0
-    # the recorded controls are pt_core's, with k = 8 from the sample after the held one on
-    # (or the held one itself, when the controller had not answered it yet)
+    # the recorded controls are pt_core's, with k = 8 from the first sample the controller
+    # answered after the change on: after the last answer before it, at the latest the sample
+    # after the last answer of the pause (the one the plant waits for then)
     cfg = ClosedLoopConfig.from_file(str(params))
     base = simulate_sampled(cfg)
     tu, u = _unique(read_array(bag, "control"))
     j = int(np.nonzero(u[:, 0] != base.u)[0][0])
-    assert t_held <= tu[j] <= t_held + 0.001 + 1e-12, (tu[j], t_held)
+    assert before < tu[j] <= after + 0.001 + 1e-12, (before, tu[j], after)
     _matches_pt_core(bag, params, changes={j: {"controller": {"ntv.k": 8.0}}})
 
 
@@ -189,11 +198,18 @@ def test_lifecycle_deactivate_holds_the_plant_activate_resumes_reset_restarts(cl
         cli.ros.spin_until(lambda: len(control) and control[-1].data[1] == 0.0, 10.0,
                            "the deactivation's u = 0")
     held = _fresh(cli, "/plant/status")
-    end = time.monotonic() + 2.0
-    cli.ros.spin_until(lambda: time.monotonic() > end, 10.0, "2 s")
+    spin_for(cli.ros, 2.0)
+    # the plant goes at most one sample past the last control sent (an answer, or the
+    # deactivation's u = 0, that reached the stopped plant after it resumed), then holds there
+    t_sent = max(m.data[0] for m in control)
     times = {m.data[0] for m in held}
-    assert len(times) == 1, f"the plant moved on while the controller was inactive: {times}"
-    t_held = times.pop()
+    assert max(times) <= t_sent + 0.001 + 1e-12, (times, t_sent)
+    late = _fresh(cli, "/plant/status")
+    spin_for(cli.ros, 1.0)
+    assert {m.data[0] for m in late} == {max(times)}, (
+        f"the plant moved on while the controller was inactive: {times}, then "
+        f"{sorted({m.data[0] for m in late})}")
+    t_held = max(times)
     # out of order: refused by the CLI with the available transitions; the node lives on
     res = cli.run("lifecycle", "set", "/controller", "deactivate")
     assert res.returncode != 0 and "Unknown transition requested" in res.stderr, res
@@ -320,6 +336,17 @@ def _all_gone(pids, started: bool = True) -> None:
         raise AssertionError(f"processes of the launch still running: {left} {cmd}")
 
 
+#: CPython's own report of a Ctrl-C that lands in ``ros2 launch`` while it imports a module
+#: (a KeyboardInterrupt in importlib's module-lock callback, "Exception ignored"; seen once
+#: in CI, the launch then stopped every process cleanly): upstream, taken out of the output
+#: before it is searched for crashes; any other traceback still fails
+IMPORT_LOCK_INTERRUPT = re.compile(
+    r"Exception ignored in: <function _get_module_lock\.<locals>\.cb at 0x[0-9a-f]+>\n"
+    r"Traceback \(most recent call last\):\n"
+    r'(?:  File "<frozen importlib\._bootstrap>", line \d+, in \w+\n)+'
+    r"KeyboardInterrupt: ?\n")
+
+
 def test_sigint_at_any_moment_ends_everything_cleanly(cli):
     """10 Ctrl-C at random moments, one in each 0.6 s slice of 0-6 s: start-up,
     mid-episode, at tp, after the end.
@@ -342,7 +369,7 @@ def test_sigint_at_any_moment_ends_everything_cleanly(cli):
         took.append(seconds)
         out = cli.output(p)
         assert rc == 0, f"run {i}: exit {rc}\n{out[-4000:]}"
-        assert_clean(out, f"run {i}")
+        assert_clean(IMPORT_LOCK_INTERRUPT.sub("", out), f"run {i}")
         _all_gone(started_pids(out), started=False)   # Ctrl-C may come before any start
         if bag.exists():   # the recorder had configured: its bag is closed and readable
             assert (bag / "metadata.yaml").exists(), f"run {i}: the bag was not closed"

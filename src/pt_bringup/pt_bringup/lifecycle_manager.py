@@ -30,6 +30,8 @@ from lifecycle_msgs.srv import ChangeState  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
+from pt_ros_common.services import ready_and_settled  # noqa: E402
+
 __all__ = ["main", "bring_up"]
 
 STEPS = (("configure", Transition.TRANSITION_CONFIGURE, "inactive"),
@@ -52,21 +54,27 @@ def _wait(executor, cond, timeout: float) -> bool:
 def bring_up(node, executor, configure: list[str], activate: list[str], timeout: float) -> None:
     """Configure, then activate, the named nodes in order.
 
+    Every node's ``change_state`` client is made first and the calls begin once all of them
+    are ready and settled (:func:`pt_ros_common.services.ready_and_settled`: an answer sent
+    before the server has matched its caller is lost).
+
     Raises
     ------
     Refused
         Naming the node and the transition.
     """
     log = node.get_logger()
-    for (word, transition, goal), names in zip(STEPS, (configure, activate)):
-        for name in names:
-            client = node.create_client(ChangeState, f"{name}/change_state")
-            try:
-                if not _wait(executor, client.service_is_ready, timeout):
-                    if signals.STOP:
-                        return
-                    raise Refused(f"{name} did not offer {client.srv_name} within {timeout} s")
-                future = client.call_async(ChangeState.Request(
+    names = list(dict.fromkeys(configure + activate))
+    clients = {name: node.create_client(ChangeState, f"{name}/change_state") for name in names}
+    try:
+        if not _wait(executor, ready_and_settled(list(clients.values())), timeout):
+            if signals.STOP:
+                return
+            missing = [c.srv_name for c in clients.values() if not c.service_is_ready()]
+            raise Refused(f"{', '.join(missing) or 'a service'} not offered within {timeout} s")
+        for (word, transition, goal), step in zip(STEPS, (configure, activate)):
+            for name in step:
+                future = clients[name].call_async(ChangeState.Request(
                     transition=Transition(id=transition)))
                 if not _wait(executor, future.done, timeout):
                     if signals.STOP:
@@ -75,8 +83,9 @@ def bring_up(node, executor, configure: list[str], activate: list[str], timeout:
                 if not future.result().success:
                     raise Refused(f"{name} could not {word} (its reason is in its log above)")
                 log.info(f"{name}: {goal}")
-            finally:
-                node.destroy_client(client)
+    finally:
+        for client in clients.values():
+            node.destroy_client(client)
 
 
 def main(argv=None) -> int:
