@@ -4,11 +4,13 @@ Every subscriber passes its messages through :meth:`Health.accept`, which
 applies the wire convention (:func:`pt_ros_common.messages.parse_array`) and
 the sample-time rules; a rejected message is counted by cause, logged at most
 once every few seconds per cause, reported on ``/diagnostics``, and never
-reaches an integrator or a control law.
+reaches an integrator or a control law.  Its counters and state may be changed from any
+thread (a node's clock thread beside the executor's).
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from array import array
 from typing import Callable, Optional, Sequence
@@ -48,6 +50,7 @@ class Health:
         self.level = DiagnosticStatus.OK
         self.message = "running"
         self.alarms: dict[str, str] = {}
+        self._lock = threading.Lock()   # counters, level and message are changed by any thread
 
     def accept(self, msg: Float64MultiArray, labels: Sequence[str], topic: str,
                last_t: Optional[float] = None) -> Optional[tuple[float, list[float]]]:
@@ -69,19 +72,23 @@ class Health:
 
     def drop(self, cause: str, detail: str) -> None:
         """Count a rejected message and warn (throttled per cause)."""
-        self.dropped[cause] = self.dropped.get(cause, 0) + 1
-        self._warn(cause, f"dropped message ({cause}): {detail} "
-                          f"[{self.dropped[cause]} so far]")
+        with self._lock:
+            count = self.dropped[cause] = self.dropped.get(cause, 0) + 1
+        self._warn(cause, f"dropped message ({cause}): {detail} [{count} so far]")
 
     def event(self, name: str, detail: str) -> None:
         """Count a notable event (reset, saturation, staleness) and log it (throttled)."""
-        self.events[name] = self.events.get(name, 0) + 1
-        self._warn(name, f"{name}: {detail} [{self.events[name]} so far]", warn=False)
+        with self._lock:
+            count = self.events[name] = self.events.get(name, 0) + 1
+        self._warn(name, f"{name}: {detail} [{count} so far]", warn=False)
 
     def _warn(self, key: str, text: str, warn: bool = True) -> None:
         now = time.monotonic()
-        if now - self._last_log.get(key, -1e9) >= LOG_EVERY_S:
-            self._last_log[key] = now
+        with self._lock:
+            due = now - self._last_log.get(key, -1e9) >= LOG_EVERY_S
+            if due:
+                self._last_log[key] = now
+        if due:
             # one call site per severity: rclpy raises ValueError ("Logger severity cannot be
             # changed between calls") when the same line logs at two severities
             if warn:
@@ -91,35 +98,41 @@ class Health:
 
     def set_state(self, level: bytes, message: str) -> None:
         """Set the level and message of the next /diagnostics status."""
-        self.level = level
-        self.message = message
+        with self._lock:
+            self.level = level
+            self.message = message
 
     def alarm(self, key: str, text: str) -> None:
         """Raise an ERROR that no :meth:`set_state` hides, until :meth:`clear` (an intruder)."""
-        self.alarms[key] = text
+        with self._lock:
+            self.alarms[key] = text
 
     def clear(self, key: str) -> None:
         """Drop the alarm ``key`` (if raised)."""
-        self.alarms.pop(key, None)
+        with self._lock:
+            self.alarms.pop(key, None)
 
     def publish(self) -> None:
         """Publish one DiagnosticStatus of this node on /diagnostics."""
         st = DiagnosticStatus()
         st.name = f"pt_control: {self._node.get_fully_qualified_name()}"
         st.hardware_id = "pt_control"
-        level = self.level
-        message = self.message
-        if self.alarms:
+        with self._lock:   # one consistent copy; the node's values are taken outside it
+            level, message = self.level, self.message
+            alarms = list(self.alarms.values())
+            dropped = sorted(self.dropped.items())
+            events = sorted(self.events.items())
+        if alarms:
             level = DiagnosticStatus.ERROR
-            message = "; ".join(self.alarms.values()) + f" (state: {message})"
-        elif self.dropped and level == DiagnosticStatus.OK:
+            message = "; ".join(alarms) + f" (state: {message})"
+        elif dropped and level == DiagnosticStatus.OK:
             level = DiagnosticStatus.WARN
-            message += f"; dropped {sum(self.dropped.values())} malformed input(s)"
+            message += f"; dropped {sum(v for _, v in dropped)} malformed input(s)"
         st.level = level
         st.message = message
         kv = [KeyValue(key=k, value=str(v)) for k, v in self._values()]
-        kv += [KeyValue(key=f"dropped.{k}", value=str(v)) for k, v in sorted(self.dropped.items())]
-        kv += [KeyValue(key=f"events.{k}", value=str(v)) for k, v in sorted(self.events.items())]
+        kv += [KeyValue(key=f"dropped.{k}", value=str(v)) for k, v in dropped]
+        kv += [KeyValue(key=f"events.{k}", value=str(v)) for k, v in events]
         st.values = kv
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self._node.get_clock().now().to_msg()

@@ -10,9 +10,10 @@ Every node of the loop is an ``rclpy.lifecycle.LifecycleNode``:
 ``activate``
     start working (:meth:`ManagedNode.start`: the plant's episode begins, the controller
     answers its inputs); a node's working timers are made here with
-    :meth:`ManagedNode.active_timer`;
+    :meth:`ManagedNode.active_timer` (on the executor) or :meth:`ManagedNode.active_clock`
+    (a thread of its own sleeping to absolute deadlines);
 ``deactivate``
-    stop working: the working timers are destroyed, then :meth:`ManagedNode.stop` (the
+    stop working: the working timers and clocks are stopped, then :meth:`ManagedNode.stop` (the
     controller publishes u = 0 once, the plant stops advancing);
 ``cleanup`` / ``shutdown``
     stop, destroy what ``configure`` created (:meth:`ManagedNode.teardown`).
@@ -39,6 +40,7 @@ from .graph import GraphWatch, InputGuard
 from .health import Health
 from .messages import ArrayPublisher
 from .parameters import NODE_OPTIONS, BadParameterFile, NodeParameters
+from .realtime import DeadlineClock
 
 __all__ = ["ManagedNode", "WALL", "transition", "refuse_bad_transitions"]
 
@@ -115,6 +117,7 @@ class ManagedNode(LifecycleNode):
         self.configure_error = ""
         self._entities: list[tuple[str, Any]] = []
         self._active_timers: list[Any] = []
+        self._active_clocks: list[DeadlineClock] = []
         self.params = NodeParameters(self, kind, builder, self._params_changed)
         self.health = Health(self, self._health_values)
         self.health.set_state(DiagnosticStatus.OK, "unconfigured")
@@ -193,11 +196,35 @@ class ManagedNode(LifecycleNode):
         self._active_timers.append(timer)
         return timer
 
+    def active_clock(self, period: float, tick: Callable[[int, float], None]) -> DeadlineClock:
+        """A :class:`~pt_ros_common.realtime.DeadlineClock` calling ``tick(k, now)`` on a
+        thread of its own while the node is active (create it in :meth:`start`), at the
+        node's ``sched_priority``; stopped, like the working timers, before :meth:`stop`.
+        ``tick`` runs beside the executor's callbacks: what they share needs a lock.
+        """
+        clock = DeadlineClock(period, tick, priority=self.params.deployment["sched_priority"],
+                              name=f"{self.get_name()}_clock", on_error=self._clock_error)
+        clock.start()
+        if clock.priority_error:
+            self.get_logger().warning(f"{clock.name}: {clock.priority_error}; its thread runs "
+                                      "with the default scheduling")
+        self._active_clocks.append(clock)
+        return clock
+
+    def _clock_error(self, exc: BaseException) -> None:
+        self.health.event("clock_tick_error", repr(exc))
+
     def _stop_working(self) -> None:
-        """Destroy the working timers, then the subclass's :meth:`stop` (active nodes)."""
+        """Stop the working timers and clocks, then the subclass's :meth:`stop` (active
+        nodes).
+        """
         for timer in self._active_timers:
             self.destroy_timer(timer)
         self._active_timers.clear()
+        for clock in self._active_clocks:
+            if not clock.stop():
+                self.get_logger().error(f"{clock.name}: a tick did not end within 5 s")
+        self._active_clocks.clear()
         if self.active:
             self.stop()              # may still publish (the controller's u = 0)
             self.active = False
