@@ -26,6 +26,7 @@ from std_msgs.msg import Float64MultiArray
 
 from pt_core.joint import JointMap, Rejected
 from pt_ros_common.qos import COMMAND_QOS
+from pt_ros_common.realtime import Latest
 
 __all__ = ["JointInterface"]
 
@@ -46,7 +47,8 @@ class JointInterface:
         self.a = list(node.params.values["system.a"])
         self.pub = node.managed_lifecycle_publisher(JointState, "joint_states", COMMAND_QOS)
         self.guard = node.managed_input(jmap.commands_topic, self._on_commands, COMMAND_QOS)
-        self.u_held = 0.0                       # no command yet: the hardware gets nothing
+        # the newest command's u, from the executor's thread to the plant's clock thread
+        self.command = Latest(0.0)              # no command yet: the hardware gets nothing
         self.commands = 0
         self.start_ns: Optional[int] = None
 
@@ -59,14 +61,16 @@ class JointInterface:
 
     def held_control(self) -> float:
         """u of the latest valid command (held, as a forward command controller does)."""
-        return self.u_held
+        return self.command.get()
 
-    def publish_sample(self) -> None:
-        """``joint_states`` of sample k (stamped start + t_k), then the plant's status."""
+    def publish_sample(self, u: Optional[float] = None) -> None:
+        """``joint_states`` of sample k (stamped start + t_k; the effort of ``u``, the command
+        held from this sample on, default the last one applied), then the plant's status.
+        """
         node = self.node
         if node.k == 0 or self.start_ns is None:
             self.start_ns = node.get_clock().now().nanoseconds - round(node.t * 1e9)
-        pos, vel, eff = self.map.joint_values(node.x, self.u_held, self.a)
+        pos, vel, eff = self.map.joint_values(node.x, node.u if u is None else u, self.a)
         stamp_ns = self.start_ns + round(node.k * 1e9 / node.rate)
         msg = JointState(name=self.map.joints, position=pos, velocity=vel, effort=eff)
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
@@ -79,10 +83,10 @@ class JointInterface:
         except Rejected as exc:
             self.node.health.drop(f"commands:{exc.cause}", str(exc))
             return
-        self.u_held = u
+        self.command.put(u)
         self.commands += 1
 
     def diagnostics(self) -> list[tuple[str, object]]:
         """Values for the plant's /diagnostics."""
         return [("interface", "joint"), ("commands_topic", self.guard.topic),
-                ("commands_received", self.commands), ("command_u", self.u_held)]
+                ("commands_received", self.commands), ("command_u", self.command.get())]

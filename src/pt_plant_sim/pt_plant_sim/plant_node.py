@@ -20,14 +20,21 @@ Lockstep (``lockstep: true``): sample k is published, and the plant advances
 only when the control stamped t_k arrives; if none comes within
 ``lockstep_timeout`` (wall clock) the sample is published again.  The loop is
 then deterministic under any CPU load and runs as fast as the nodes answer
-(not at ``rate_hz``).  Real time: a wall-clock ``rate_hz`` timer advances the
-plant with the latest control received, and simulated time keeps wall time:
-a tick that comes late (a loaded machine) first integrates the periods it
-missed with the control held, so sample k is the state at k / rate_hz
-seconds of wall time after the episode's start; those samples are not
-published, and ``/diagnostics`` counts them (``timer.caught_up_periods``;
-a gap of more than :data:`MAX_CATCH_UP_S` is not integrated but re-phased,
-``events.clock_jump``).  When the episode ends (``duration``)
+(not at ``rate_hz``).  Real time: a thread of its own
+(:class:`pt_ros_common.realtime.DeadlineClock`, at the node's ``sched_priority``) wakes at
+the absolute deadlines of ``rate_hz``, publishes sample k and integrates to k + 1 with
+the latest control received; the executor's thread only takes the controls and hands the
+newest over (:class:`pt_ros_common.realtime.Latest`), and a lock keeps an episode's state
+whole between the two threads (reset, parameters, diagnostics).  Simulated time keeps wall
+time (:class:`pt_ros_common.realtime.WallClockSync`): a tick that comes late (a loaded
+machine) first integrates the periods it missed with the control held, so sample k is the
+state at k / rate_hz seconds of wall time after the episode's start; those samples are not
+published, and ``/diagnostics`` counts them (``timer.caught_up_periods``; a gap of more
+than :data:`MAX_CATCH_UP_S` is not integrated but re-phased, ``events.clock_jump``).
+With each published sample the plant says which control it holds from then on:
+``applied_control`` ("t,u": u is applied over [t, t + 1/rate_hz)), what the observer
+integrates with and the controller's prediction starts from (only while someone
+subscribes).  When the episode ends (``duration``)
 the plant publishes its last sample once, says so on ``~/status`` (done = 1)
 and ``/diagnostics``, and stays silent until a reset.
 
@@ -45,6 +52,7 @@ from __future__ import annotations
 from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing is no traceback
 
 import math  # noqa: E402
+import threading  # noqa: E402
 import time  # noqa: E402
 from typing import Optional  # noqa: E402
 
@@ -64,6 +72,7 @@ from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
 from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos, input_qos  # noqa: E402
+from pt_ros_common.realtime import Latest, WallClockSync  # noqa: E402
 
 STATUS_LABELS = ["t", "k", "done", "u", "stale"]
 SENT_RING = 256   # publish times of the last samples, for the loop latency
@@ -83,6 +92,11 @@ class PlantNode(ManagedNode):
         self.timing: Optional[TimerStats] = None
         self.latency = DurationHistogram()
         self.joint_io = None   # interface: joint (pt_plant_sim.joint_mode.JointInterface)
+        # real time: the episode's state is shared by the clock's thread (ticks) and the
+        # executor's (reset, parameters, diagnostics); the newest control comes through
+        # ``held`` as one (u, monotonic time received) pair
+        self._lock = threading.Lock()
+        self.held = Latest((0.0, time.monotonic()))
 
     # -- lifecycle ---------------------------------------------------------------------------
     def setup(self, built) -> None:
@@ -98,6 +112,8 @@ class PlantNode(ManagedNode):
         if not self._setup_joint_interface(v):   # else joint_states and commands (below)
             self.pub_state = self.managed_publisher("state", field_labels("x", self.n), qos)
             self.pub_output = self.managed_publisher("output", ["t", "y"], qos)
+            self.pub_applied = (None if self.lockstep else
+                                self.managed_publisher("applied_control", ["t", "u"], qos))
             self.pub_clock = (self.managed("lifecycle_publisher",
                                            self.create_lifecycle_publisher(
                                                ClockMsg, "/clock", DATA_QOS))
@@ -108,35 +124,37 @@ class PlantNode(ManagedNode):
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
         self.armed = v["autostart"]
         self.timing = TimerStats(self.dt)
+        self.sync = WallClockSync(self.dt, MAX_CATCH_UP_S)
         self._start_episode()
         self.get_logger().info(f"n={self.n} rate={self.rate} Hz lockstep={self.lockstep} "
                                f"x0={self.x0.tolist()} duration={v['duration']}")
 
     def start(self) -> None:
+        if self.started and not self.done:
+            self.last_publish = -1e9   # resume: re-send the sample we stopped at
+        self.sync.rephase()   # real time: wall time counts again from this activation
         if self.lockstep:
             period = min(0.02, self.params.values["lockstep_timeout"])
             self.active_timer(period, self._watchdog)
         else:
-            self.active_timer(self.dt, self._tick)
-        if self.started and not self.done:
-            self.last_publish = -1e9   # resume: re-send the sample we stopped at
-        self.wall0 = None   # real time: wall time counts again from this activation
+            self.active_clock(self.dt, self._tick)
 
     def on_params(self, values: dict, built) -> None:
         # x0, disturbance and noise apply from the next episode; substeps at once
-        self.plant, self.x0 = built
+        with self._lock:
+            self.plant, self.x0 = built
 
     # -- episode ---------------------------------------------------------------------------
     def _start_episode(self) -> None:
         self.k = 0
         self.x = np.array(self.x0, dtype=float)
         self.u = 0.0
-        self.u_received = 0.0
-        self.last_control_rx = time.monotonic()
+        self.held.put((0.0, time.monotonic()))
+        self._timeout_from = time.monotonic()   # control timeouts count from the start
         self.stale = False
         self.timing.reset()
         self.latency.reset()
-        self._reset_wall_clock()
+        self.sync.reset()
         self._sent: list = [(None, 0.0)] * SENT_RING   # (k, monotonic time of publishing k)
         self._answered = -1                             # last k whose first control came
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
@@ -150,8 +168,9 @@ class PlantNode(ManagedNode):
         self.last_k: Optional[int] = sample_index(duration, self.rate) if duration > 0 else None
 
     def _on_reset(self, request, response):
-        self.armed = True
-        self._start_episode()
+        with self._lock:
+            self.armed = True
+            self._start_episode()
         self.health.event("reset", "episode restarted at t = 0 (service)")
         if self.lockstep and self.active:
             self._watchdog()
@@ -169,18 +188,22 @@ class PlantNode(ManagedNode):
     def t(self) -> float:
         return sample_time(self.k, self.rate)
 
-    def _publish_sample(self) -> None:
+    def _publish_sample(self, applied: Optional[float] = None) -> None:
+        """Publish sample k; ``applied`` (real time): the control held from it on."""
         if self.joint_io is not None:   # ros2_control joint mode
             self._sent[self.k % SENT_RING] = (self.k, time.monotonic())
-            self.joint_io.publish_sample()
+            self.joint_io.publish_sample(applied)
             self.last_publish = time.monotonic()
             return
         t = self.t
         # the topic the loop waits for goes first (state, or output when only an observer
-        # listens, see _ready): the others are then off the loop's critical path
+        # listens, see _ready), after applied_control only, which its reader takes before
+        # the sample it is of: the others are then off the loop's critical path
         y = self.plant.output(self.x, self.k, t)
         x = self.x.tolist()
         self._sent[self.k % SENT_RING] = (self.k, time.monotonic())
+        if applied is not None and self.pub_applied.has_subscribers():
+            self.pub_applied.publish(t, [applied])
         if self.output_first:
             self.pub_output.publish(t, [y])
             self.pub_state.publish(t, x)
@@ -213,6 +236,8 @@ class PlantNode(ManagedNode):
                 (self.pub_status.publisher, "~/status")]
         if self.pub_clock is not None:
             pubs.append((self.pub_clock, "/clock"))
+        if self.pub_applied is not None:
+            pubs.append((self.pub_applied.publisher, "applied_control"))
         return all(p.get_subscription_count() >= self.count_subscribers(
             self.resolve_topic_name(name)) for p, name in pubs)
 
@@ -273,85 +298,73 @@ class PlantNode(ManagedNode):
             self.health.event("republish", f"no control for t = {self.t}; sample re-sent")
             self._publish_sample()
 
-    def _tick(self) -> None:
-        """Real time: publish sample k, then integrate to k + 1 with the latest control."""
-        if self.done:
-            if not self.final_sent:   # the last sample, once, with done = 1
-                self.final_sent = True
-                self.timing.tick(time.monotonic())
-                self._publish_sample()
-            return
-        if not self.started:
-            if not self._ready():
+    def _tick(self, _k: int, now: float) -> None:
+        """Real time, on the clock's thread: publish sample k, then integrate to k + 1 with the
+        control held (the deadline index is not needed: wall time says which sample is due).
+        """
+        with self._lock:
+            if self.done:
+                if not self.final_sent:   # the last sample, once, with done = 1
+                    self.final_sent = True
+                    self.timing.tick(now)
+                    self._publish_sample()
                 return
-            self.started = True
-            self.last_control_rx = time.monotonic()   # control timeouts count from the start
-        now = time.monotonic()
-        self.timing.tick(now)
-        if not self._keep_wall_time(now):
-            return
-        self._publish_sample()
-        self._advance(self._held_control())
+            if not self.started:
+                if not self._ready():
+                    return
+                self.started = True
+                self._timeout_from = now   # control timeouts count from the start
+            self.timing.tick(now)
+            if not self._keep_wall_time(now):
+                return
+            u = self._held_control(now)
+            self._publish_sample(u)
+            self._advance(u)
 
     # -- real time: simulated time keeps wall time --------------------------------------------
-    def _reset_wall_clock(self) -> None:
-        self.wall0: Optional[float] = None   # monotonic time of sample 0 (None: next tick)
-        self.caught_up = 0                   # periods integrated without being published
-        self.catch_ups = 0                   # ticks that had to catch up
-        self.early_ticks = 0                 # ticks skipped: the plant was ahead of wall time
-
     def _keep_wall_time(self, now: float) -> bool:
-        """Integrate, with the control held, the whole periods a late tick missed.
-
-        Sample k is due at ``wall0 + k dt``.  Returns False when this tick is not to publish:
-        the episode ended while catching up, or the tick came more than half a period early
-        (a timer that fires its missed calls back to back: the plant is already there).
+        """Integrate, with the control held, the whole periods a late tick missed
+        (:class:`WallClockSync`); False when this tick is not to publish: the episode ended
+        while catching up, or the tick came early (the sample is out already).
         """
-        if self.wall0 is None:
-            self.wall0 = now - self.k * self.dt
-            return True
-        lag = (now - self.wall0) / self.dt - self.k   # periods late (jitter: |lag| < 1)
-        if lag < -0.5:
-            self.early_ticks += 1
+        jumps = self.sync.clock_jumps
+        behind = self.sync.catch_up(self.k, now)
+        if behind == WallClockSync.EARLY:
             return False
-        behind = int(lag)
-        if behind <= 0:
-            return True
-        if behind * self.dt > MAX_CATCH_UP_S:
-            self.health.event("clock_jump", f"tick {behind * self.dt:.3f} s late at t = "
+        if self.sync.clock_jumps != jumps:
+            self.health.event("clock_jump", f"tick more than {MAX_CATCH_UP_S} s late at t = "
                                             f"{self.t}: wall clock re-phased, not integrated")
-            self.wall0 = now - self.k * self.dt
             return True
         # the control the plant held meanwhile, without counting these periods as samples
         # (events.stale_control counts published samples)
-        u = self.u if self.stale else self.u_received
-        self.catch_ups += 1
+        u = self.u if self.stale else self.held.get()[0]
         for _ in range(behind):
             self._advance(u)
-            self.caught_up += 1
+            self.sync.integrated()
             if self.done:
                 return False
         return True
 
-    def _held_control(self) -> float:
+    def _held_control(self, now: float) -> float:
         """Real time: the latest control, or stale_control once it is too old."""
         if self.joint_io is not None:   # ros2_control joint mode: the held command
             return self.joint_io.held_control()
         v = self.params.values
         timeout = v["control_timeout"]
-        if timeout > 0.0 and time.monotonic() - self.last_control_rx > timeout:
+        u, received = self.held.get()
+        if timeout > 0.0 and now - max(received, self._timeout_from) > timeout:
             if not self.stale:
                 self.stale = True
                 self.health.set_state(DiagnosticStatus.WARN, f"control older than {timeout} s:"
                                                              f" applying {v['stale_control']}")
             self.health.event("stale_control", f"no control for > {timeout} s "
                                                f"({v['stale_control']})")
-            return self.u_received if v["stale_control"] == "hold" else 0.0
+            return u if v["stale_control"] == "hold" else 0.0
         if self.stale:
             self.stale = False
             self.health.set_state(DiagnosticStatus.OK, "running")
             self.health.event("control_fresh", "control fresh again")
-        return self.u_received
+        return u
 
     def _on_control(self, msg: Float64MultiArray) -> None:
         res = self.health.accept(msg, ["t", "u"], "control")
@@ -360,8 +373,7 @@ class PlantNode(ManagedNode):
         t, (u,) = res
         self._note_latency(t)
         if not self.lockstep:
-            self.u_received = u
-            self.last_control_rx = time.monotonic()
+            self.held.put((u, time.monotonic()))   # the clock's thread takes it at its tick
             return
         if self.done or not self.started or t != self.t:
             return  # an answer to an earlier sample (retransmission), or after the end
@@ -379,16 +391,12 @@ class PlantNode(ManagedNode):
             self.latency.add(time.monotonic() - sent)
 
     def diagnostics(self):
-        return [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
-                ("norm_x", float(np.linalg.norm(self.x)))] + self.timing.values() + \
-            self._latency_values() + self._wall_time_values() + \
+        with self._lock:   # one consistent sample (the percentiles below need no lock)
+            now = [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
+                   ("norm_x", float(np.linalg.norm(self.x)))]
+            wall = [] if self.lockstep else self.sync.values()
+        return now + self.timing.values() + self._latency_values() + wall + \
             (self.joint_io.diagnostics() if self.joint_io else [])
-
-    def _wall_time_values(self):
-        if self.lockstep:
-            return []
-        return [("timer.caught_up_periods", self.caught_up), ("timer.catch_ups", self.catch_ups),
-                ("timer.early_ticks", self.early_ticks)]
 
     def _latency_values(self):
         if not self.latency.count:
