@@ -37,7 +37,7 @@ def test_bad_inputs_fall_back_without_prediction_and_are_counted(ros):
         spin_for(ros, 0.0)
 
     for k in range(20):                       # on time: predicted
-        send(k * 1e-3)
+        send(k * 1e-3, pause=0.05 if k == 19 else 0.001)   # 19: taken before its duplicate
     # in real time an input keeps only the newest sample: the bad ones get time to be taken
     send(19e-3, pause=0.05)                   # duplicate
     send(10e-3, pause=0.05)                   # out of order: dropped before the law

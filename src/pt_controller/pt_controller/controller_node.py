@@ -10,7 +10,8 @@ the subscription callback, so the closed loop is deterministic.  Real time:
 the law is evaluated on the arrival of each input (``trigger: input``) or on
 a ``rate_hz`` timer on the latest input (``trigger: timer``); with
 ``latency.compensation: model`` the input is first predicted forward to the
-time its control will act (:mod:`pt_core.predict`; a sample that must not be
+time its control will act (:class:`pt_core.predict.LatencyCompensator`, from the
+control the plant reports on ``applied_control``; a sample that must not be
 predicted is counted as ``events.no_prediction.<cause>`` on /diagnostics).
 The control is stamped with the input's sample time; the law runs at that
 time (or the predicted one), so tp counts from the episode start (t = 0 of
@@ -42,7 +43,6 @@ from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing i
 
 import math  # noqa: E402
 import time  # noqa: E402
-from collections import deque  # noqa: E402
 from typing import Optional  # noqa: E402
 
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
@@ -52,7 +52,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 from pt_core.config import build_controller  # noqa: E402
 from pt_core.reference import (Reference, Tracking, continue_controller,  # noqa: E402
                                stream_labels)
-from pt_core.predict import MAX_PERIODS, ApplicationDelay, ModelPredictor  # noqa: E402
+from pt_core.predict import LatencyCompensator, Prediction  # noqa: E402
 from pt_core.schedule import PHASE_NAMES  # noqa: E402
 from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
@@ -89,11 +89,11 @@ class ControllerNode(ManagedNode):
         self.pub = self.managed_publisher("control", ["t", "u"], qos)
         self.status_pub = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
+        self._setup_prediction(v, qos)   # applied_control before the input: taken first
         self.managed_input(self.topic, self._on_input,
                            input_qos(self.params.deployment["qos.reliability"], self.lockstep))
         self._setup_reference(qos)
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
-        self._setup_prediction(v)
         self._clear()
         self.get_logger().info(
             f"law={v['law']} feedback={self.topic} n={v['order']} tp={v['tp']} "
@@ -117,8 +117,9 @@ class ControllerNode(ManagedNode):
         # used from the next sample on; a changed reference.setpoint begins a new segment there
         self.law = continue_controller(self.law, built, self._ref_params, values)
         self._ref_params = dict(values)
-        if self.delay is not None:
-            self.delay.fixed = values["latency.periods"]
+        if self.comp is not None:
+            self.comp.delay.fixed = values["latency.periods"]
+            self.comp.settle = values["latency.settle"]
 
     # -- inputs ----------------------------------------------------------------------------
     def _on_reset(self, request, response):
@@ -178,7 +179,8 @@ class ControllerNode(ManagedNode):
         self.status_pub.publish(t, [-1.0, 0.0, u, u, 0.0, 1.0])
 
     def _evaluate(self, t: float, x: list[float]) -> None:
-        t_law, x_law = (t, x) if self.lockstep else self._predicted(t, x)
+        pred = self._predicted(t, x)
+        t_law, x_law = pred.t, pred.x
         try:
             out = self.law.compute(t_law, x_law)
         except Exception as exc:  # a law must never take the node down
@@ -195,8 +197,8 @@ class ControllerNode(ManagedNode):
             self.health.event("saturated", f"|u_raw| = {abs(out.u_raw):.6g} > u_max")
         self.last_t = t
         self.last_out = out
-        if self._sent is not None:   # the time it is expected to act from, and u
-            self._sent.append((t_law if t_law != t else t + self.predictor.dt, u))
+        if self.comp is not None:   # the time it is expected to act from, and u
+            self.comp.sent(t, pred, u)
         self.pub.publish(t, [u])
         self.status_pub.publish(
             t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0])
@@ -254,71 +256,56 @@ class ControllerNode(ManagedNode):
             self._prediction_values()
 
     # -- real time: input trigger and latency compensation (pt_core.predict) -----------
-    def _setup_prediction(self, v: dict) -> None:
-        """The model predictor and the delay estimate of real time (none in lockstep)."""
+    def _setup_prediction(self, v: dict, qos) -> None:
+        """The latency compensation of real time and the plant's ``applied_control`` (none
+        in lockstep).
+        """
         self.on_input = v["trigger"] == "input"
-        self.predictor = self.delay = None
+        self.comp = None
         if not self.lockstep:
-            dt = 1.0 / v["rate_hz"]
-            self.predictor = ModelPredictor(v["system.a"], dt)
-            self.delay = ApplicationDelay(dt, v["latency.periods"])
+            self.comp = LatencyCompensator(v["system.a"], 1.0 / v["rate_hz"],
+                                           v["latency.periods"], v["latency.settle"])
+            self.managed_input("applied_control", self._on_applied, qos)
 
     def _clear_prediction(self) -> None:
         self.arrival_cause: Optional[str] = None
-        self.predicted = 0
-        self.periods: Optional[int] = None
-        self._sent = deque(maxlen=MAX_PERIODS + 2) if not getattr(self, "lockstep", True) \
-            else None
-        if getattr(self, "delay", None) is not None:
-            self.delay.reset()
+        if getattr(self, "comp", None) is not None:
+            self.comp.reset()
+
+    def _on_applied(self, msg: Float64MultiArray) -> None:
+        """The plant holds u from its sample t on: where the prediction of t starts."""
+        res = self.health.accept(msg, ["t", "u"], "applied_control")
+        if res is not None:
+            t, (u,) = res
+            self.comp.applied.add(t, u)
 
     def _realtime_input(self, t: float, x: list[float]) -> None:
         """Real time: note the input's arrival (for the delay); ``trigger: input``: answer it."""
-        self.arrival_cause = self.delay.observe(t, self.last_rx)
+        self.arrival_cause = self.comp.arrived(t, self.last_rx)
         if self.on_input:
             self._fresh()
             self._evaluate(t, x)
 
-    def _predicted(self, t: float, x: list[float]) -> tuple[float, list[float]]:
-        """``(t + m dt, x predicted there)`` with ``latency.compensation: model``; the
-        input itself when not compensating or when this sample must not be predicted (the
-        cause counted as ``no_prediction.<cause>``).
+    def _predicted(self, t: float, x: list[float]) -> Prediction:
+        """Where to evaluate the law: the input itself in lockstep or without compensation;
+        with ``latency.compensation: model`` the input predicted to the time its control
+        will act, or as it is when this sample must not be predicted (the cause counted as
+        ``no_prediction.<cause>``).
         """
-        if self.params.values["latency.compensation"] == "none":
-            return t, x
-        cause = self.arrival_cause
-        m = None
-        if cause is None:
-            m, cause = self.delay.periods(t, time.monotonic())
-        if cause is None:
-            dt = self.predictor.dt
-            controls = [self._sent_for(t + i * dt) for i in range(m)]
-            xp = self.predictor.predict(x, controls)
-            if all(map(math.isfinite, xp)):
-                self.predicted += 1
-                self.periods = m
-                return t + m * dt, xp
-            cause = "not_finite"
-        self.health.event(f"no_prediction.{cause}", f"input t = {t}: law on the input as is")
-        return t, x
-
-    def _sent_for(self, t: float) -> float:
-        """The control the plant holds in the period from ``t``: of the controls sent, the
-        one expected to act latest at or before ``t`` (each is stored with the time it was
-        predicted to act from: its input's time plus its m periods, or one period without
-        prediction); 0 before the first, as the plant starts with u = 0.
-        """
-        eps = 1e-9 * self.predictor.dt
-        best, held = -math.inf, 0.0
-        for ts, u in self._sent:
-            if best <= ts <= t + eps:   # equal times: the later sent wins, as at the plant
-                best, held = ts, u
-        return held
+        if self.lockstep or self.params.values["latency.compensation"] == "none":
+            return Prediction(t, x, 0, None)
+        pred = self.comp.predict(t, x, time.monotonic(), self.arrival_cause)
+        if pred.cause is not None:
+            self.health.event(f"no_prediction.{pred.cause}",
+                              f"input t = {t}: law on the input as is")
+        return pred
 
     def _prediction_values(self):
         if self.lockstep:
             return []
-        return [("prediction.samples", self.predicted), ("prediction.periods", self.periods)]
+        c = self.comp
+        return [("prediction.samples", c.predicted), ("prediction.periods", c.horizon),
+                ("prediction.from_applied_control", c.reported)]
 
 
 def main(argv=None) -> int:

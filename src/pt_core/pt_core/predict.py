@@ -30,15 +30,16 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from typing import Optional, Sequence
+from typing import NamedTuple, Optional, Sequence
 
 import numpy as np
 from scipy.linalg import expm
 
 from .params import SYSTEM_A, ParamSpec
 
-__all__ = ["ModelPredictor", "ApplicationDelay", "COMPENSATION", "PERIODS", "TRIGGER",
-           "PARAMS", "COMPENSATION_MODES", "TRIGGERS", "MAX_PERIODS"]
+__all__ = ["ModelPredictor", "ApplicationDelay", "AppliedControls", "LatencyCompensator",
+           "Prediction", "held_by_stamp", "observe_over", "COMPENSATION", "PERIODS", "SETTLE",
+           "TRIGGER", "PARAMS", "COMPENSATION_MODES", "TRIGGERS", "MAX_PERIODS"]
 
 COMPENSATION_MODES = ("none", "model")
 TRIGGERS = ("input", "timer")
@@ -56,13 +57,17 @@ PERIODS = ParamSpec(
     "Real time, latency.compensation: model: periods from an input's sample time to the "
     "application of the control computed from it (0 = measured by the controller from the "
     "arrival times of its inputs).", lo=0, hi=MAX_PERIODS)
+SETTLE = ParamSpec(
+    "latency.settle", "int", 1,
+    "Real time, latency.compensation: model: consecutive samples a newly measured delay "
+    "must persist before the prediction horizon changes to it (1 = at once).", lo=1, hi=100000)
 TRIGGER = ParamSpec(
     "trigger", "string", "input",
     "Real time: input (compute on the arrival of each input: the plant's timer sets the "
     "pace) | timer (compute on the controller's own rate_hz timer, on the latest input). "
     "Lockstep always answers each input.", read_only=True, choices=TRIGGERS)
 #: The controller's parameters of this module (declared in :mod:`pt_core.nodes`).
-PARAMS = (COMPENSATION, PERIODS, TRIGGER)
+PARAMS = (COMPENSATION, PERIODS, SETTLE, TRIGGER)
 
 
 def _system(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -242,3 +247,222 @@ class ApplicationDelay:
         if m > MAX_PERIODS:
             return None, "late"
         return m, None
+
+
+class AppliedControls:
+    """The controls a plant reports holding (``applied_control``: u over [t, t + dt)).
+
+    In real time the plant applies, from each of its samples on, the newest control it has
+    received, and says which with the sample.  Periods it integrated without publishing them
+    (a late tick catching up) held the control of its next published sample.
+
+    Parameters
+    ----------
+    dt : float
+        Sample period (s).
+    keep : int
+        Reports kept (the newest).
+    """
+
+    def __init__(self, dt: float, keep: int = 256) -> None:
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: must be a finite period > 0, got {dt}")
+        self.dt = float(dt)
+        self.keep = int(keep)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every report (a new episode)."""
+        self._u: dict[int, float] = {}
+        self._order: deque = deque()
+
+    def _index(self, t: float) -> int:
+        return int(round(t / self.dt))
+
+    def add(self, t: float, u: float) -> None:
+        """The plant holds ``u`` from its sample at ``t`` on."""
+        k = self._index(t)
+        if k not in self._u:
+            self._order.append(k)
+            if len(self._order) > self.keep:
+                self._u.pop(self._order.popleft(), None)
+        self._u[k] = float(u)
+
+    def at(self, t: float) -> Optional[float]:
+        """The control held from the sample at ``t`` on, if reported."""
+        return self._u.get(self._index(t))
+
+    def over(self, t0: float, t1: float) -> Optional[list[tuple[float, float, float]]]:
+        """``[(start, end, u), ...]``: the controls held over [t0, t1] (sample times), one
+        piece per run of equal controls; None when a period is not known yet (no report at
+        or after it, up to t1).
+        """
+        k0, k1 = self._index(t0), self._index(t1)
+        dt = self.dt
+        pieces: list[list] = []
+        nxt: Optional[float] = None   # the report after a gap, for the periods in the gap
+        for j in range(k0, k1):
+            u = self._u.get(j)
+            if u is None:
+                if nxt is None:
+                    nxt = next((self._u[i] for i in range(j + 1, k1 + 1) if i in self._u), None)
+                    if nxt is None:
+                        return None
+                u = nxt
+            else:
+                nxt = None
+            start = t0 if j == k0 else j * dt
+            end = t1 if j == k1 - 1 else (j + 1) * dt
+            if pieces and pieces[-1][2] == u:
+                pieces[-1][1] = end
+            else:
+                pieces.append([start, end, u])
+        return [tuple(p) for p in pieces]
+
+
+class Prediction(NamedTuple):
+    """What :meth:`LatencyCompensator.predict` gives the law."""
+
+    t: float                 #: the time to evaluate the law at
+    x: list                  #: the state there (the input itself without prediction)
+    periods: int             #: periods predicted (0: none)
+    cause: Optional[str]     #: why not predicted, or None
+
+
+class LatencyCompensator:
+    """The controller's prediction of its input to the time the control will act.
+
+    The horizon m (periods from the input's sample time to the application of the control
+    computed from it) is measured by :class:`ApplicationDelay` (or fixed, ``latency.periods``)
+    but *changes only after the measurement has said the same for ``settle`` consecutive
+    samples*: each change moves the time the law is evaluated at by whole periods, a jump of
+    the control that near tp, where the gains are largest, costs more than the prediction
+    gains.  The state is predicted with the exact model over the m periods, with the control
+    the plant held over each: the one it reported for the input's own period
+    (:meth:`applied`), later ones from the controls this controller sent (each at the time
+    it was predicted to act from).
+
+    Parameters
+    ----------
+    a : sequence of float
+        System vector (``system.a``).
+    dt : float
+        Sample period (s).
+    fixed : int
+        ``latency.periods``: 0 = measure m, else m.
+    settle : int
+        Consecutive equal measurements before the horizon changes (1: follow every one).
+    """
+
+    def __init__(self, a: Sequence[float], dt: float, fixed: int = 0, settle: int = 1) -> None:
+        self.predictor = ModelPredictor(a, dt)
+        self.delay = ApplicationDelay(dt, fixed)
+        self.applied = AppliedControls(dt)
+        self.dt = self.predictor.dt
+        self.settle = max(1, int(settle))
+        self.reset()
+
+    def reset(self) -> None:
+        """A new episode: no arrivals, reports, controls or horizon."""
+        self.delay.reset()
+        self.applied.reset()
+        self._sent: deque = deque(maxlen=MAX_PERIODS + 2)
+        self.horizon: Optional[int] = None
+        self._candidate: Optional[int] = None
+        self._run = 0
+        self.predicted = 0
+        self.reported = 0
+
+    def arrived(self, t: float, received: float) -> Optional[str]:
+        """An input of sample time ``t`` arrived at monotonic ``received``
+        (:meth:`ApplicationDelay.observe`: None, or why it must not be predicted).
+        """
+        return self.delay.observe(t, received)
+
+    def _horizon(self, m: int) -> Optional[int]:
+        """The horizon after the measurement ``m``: it becomes m once m was measured
+        ``settle`` times in a row (a fixed m at once); None before.
+        """
+        if self.delay.fixed:
+            self.horizon = m
+            return m
+        if m == self._candidate:
+            self._run += 1
+        else:
+            self._candidate, self._run = m, 1
+        if self._run >= self.settle:
+            self.horizon = m
+        return self.horizon
+
+    def predict(self, t: float, x: Sequence[float], now: float,
+                cause: Optional[str] = None) -> Prediction:
+        """The law's time and state for the input ``(t, x)`` evaluated at monotonic ``now``;
+        ``cause``: the arrival's (from :meth:`arrived`).
+        """
+        m = None
+        if cause is None:
+            m, cause = self.delay.periods(t, now)
+        if cause is None:
+            m = self._horizon(m)
+            if m is None:
+                cause = "settling"
+        if cause is not None:
+            return Prediction(t, list(x), 0, cause)
+        dt = self.dt
+        first = self.applied.at(t)
+        if first is not None:
+            self.reported += 1
+        controls = [first if first is not None else self._sent_for(t)] + \
+            [self._sent_for(t + i * dt) for i in range(1, m)]
+        xp = self.predictor.predict(x, controls)
+        if not all(map(math.isfinite, xp)):
+            return Prediction(t, list(x), 0, "not_finite")
+        self.predicted += 1
+        return Prediction(t + m * dt, xp, m, None)
+
+    def sent(self, t: float, prediction: Prediction, u: float) -> None:
+        """The control ``u`` computed for the input of time ``t`` was published."""
+        acts = prediction.t if prediction.periods else t + self.dt
+        self._sent.append((acts, float(u)))
+
+    def _sent_for(self, t: float) -> float:
+        """The control held in the period from ``t``: of the controls sent, the one expected
+        to act latest at or before ``t``; 0 before the first, as the plant starts with u = 0.
+        """
+        eps = 1e-9 * self.dt
+        best, held = -math.inf, 0.0
+        for ts, u in self._sent:
+            if best <= ts <= t + eps:   # equal times: the later sent wins, as at the plant
+                best, held = ts, u
+        return held
+
+
+def held_by_stamp(recent: Sequence[tuple[float, float]], t_prev: float, dt: float,
+                  latest: Optional[float]) -> float:
+    """Without the plant's report: the control held over [t_prev, t_prev + dt], taken to be
+    the newest of ``recent`` ((stamp, u) received) stamped at least one period before
+    ``t_prev`` (a control acts from the tick after its sample at the earliest); ``latest``
+    (or 0) when none is.
+    """
+    limit = t_prev - dt * (1.0 - 1e-6)
+    best, held = -math.inf, (latest if latest is not None else 0.0)
+    for ts, u in recent:
+        if best <= ts <= limit:
+            best, held = ts, u
+    return held
+
+
+def observe_over(observer, pieces: Sequence[tuple[float, float, float]], t0: float, y0: float,
+                 t1: float, y1: float) -> np.ndarray:
+    """Advance ``observer`` (:class:`pt_core.observer.PrescribedTimeObserver`) from t0 to t1
+    over ``pieces`` [(start, end, u), ...] of held control, the output between y0 (at t0)
+    and y1 (at t1) as its ``output_hold`` says; one piece is one ``step`` (the lockstep call).
+    """
+    xhat = None
+    linear = observer.output_hold == "linear"
+    span = t1 - t0
+    for start, end, u in pieces:
+        ya = y0 + (y1 - y0) * ((start - t0) / span) if linear and start != t0 else y0
+        yb = y0 + (y1 - y0) * ((end - t0) / span) if linear and end != t1 else y1
+        xhat = observer.step(start, end - start, u, ya, yb)
+    return observer.xhat if xhat is None else xhat

@@ -9,7 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pt_core.nodes import node_specs, resolve_params
-from pt_core.predict import MAX_PERIODS, ApplicationDelay, ModelPredictor
+from pt_core.predict import (MAX_PERIODS, AppliedControls, ApplicationDelay, LatencyCompensator,
+                             ModelPredictor, held_by_stamp, observe_over)
 
 
 def _chain_exact(x0, u, h):
@@ -131,3 +132,104 @@ def test_controller_declares_the_parameters_once():
         resolve_params("controller", {"latency.periods": MAX_PERIODS + 1})
     with pytest.raises(ValueError, match="latency.compensation"):
         resolve_params("controller", {"latency.compensation": "kalman"})
+
+
+# -- the plant's report, the observer over pieces of held control --------------------------
+
+def test_applied_controls_cover_an_interval_and_a_catch_up_gap():
+    dt = 1e-3
+    rep = AppliedControls(dt, keep=4)
+    for k, u in ((0, 1.0), (1, 2.0), (2, 2.0), (5, 7.0)):   # 3 and 4 caught up, not published
+        rep.add(k * dt, u)
+    assert rep.at(1 * dt) == 2.0 and rep.at(3 * dt) is None
+    # the periods of a catch-up held the control of the next published sample
+    assert rep.over(0.0, 5 * dt) == [(0.0, dt, 1.0), (dt, 3 * dt, 2.0), (3 * dt, 5 * dt, 7.0)]
+    assert rep.over(5 * dt, 6 * dt) == [(5 * dt, 6 * dt, 7.0)]
+    assert rep.over(5 * dt, 7 * dt) is None                 # period 6: not reported yet
+    rep.add(6 * dt, 8.0)                                     # keep = 4: sample 0 forgotten
+    assert rep.at(0.0) is None and rep.at(6 * dt) == 8.0
+    rep.reset()
+    assert rep.over(0.0, dt) is None
+
+
+def _observer(after_T="open_loop", T=0.5):
+    from pt_core.observer import PrescribedTimeObserver
+    return PrescribedTimeObserver(a=[0.0, 0.0], c=[1.0, 0.0], T=T, m0=3, r=[1.0, 1.0],
+                                  xhat0=[0.3, -0.2], after_T=after_T, freeze_before=0.05)
+
+
+def test_one_piece_is_the_lockstep_step_bit_for_bit():
+    a, b = _observer(after_T="constant_gains", T=4.0), _observer(after_T="constant_gains", T=4.0)
+    got = observe_over(a, [(0.1, 0.102, 0.7)], 0.1, 1.5, 0.102, 1.6)
+    want = b.step(0.1, 0.102 - 0.1, 0.7, 1.5, 1.6)
+    assert got.tolist() == want.tolist()
+
+
+def test_pieces_of_held_control_equal_the_exact_model():
+    """After T with ``open_loop`` the observer is the model x1' = x2, x2' = u (y unused):
+    each piece must be integrated with its own control; the closed form is the reference
+    (RK4 is exact on the quadratic of a held control).
+    """
+    obs = _observer()
+    obs.reset([0.3, -0.2])
+    pieces = [(1.0, 1.001, 2.0), (1.001, 1.003, -5.0), (1.003, 1.004, 0.5)]
+    got = observe_over(obs, pieces, 1.0, 0.0, 1.004, 0.0)
+    x = np.array([0.3, -0.2])
+    for start, end, u in pieces:
+        x = _chain_exact(x, u, end - start)
+    np.testing.assert_allclose(got, x, rtol=1e-13, atol=1e-15)   # measured 5.6e-17
+
+
+def test_held_by_stamp_is_the_newest_control_a_period_before():
+    dt = 1e-3
+    recent = [(0.0, 1.0), (1e-3, 2.0), (2e-3, 3.0)]
+    assert held_by_stamp(recent, 2e-3, dt, 9.0) == 2.0
+    assert held_by_stamp(recent, 0.0, dt, 9.0) == 9.0        # none stamped early enough
+    assert held_by_stamp([], 0.0, dt, None) == 0.0
+
+
+# -- the controller's compensation ---------------------------------------------------------
+
+def _compensator(settle=1, fixed=0):
+    comp = LatencyCompensator([0.0, 0.0], 1e-3, fixed, settle)
+    for k in range(5):                      # arrivals 0.1 ms after each tick: base 100.0001
+        assert comp.arrived(k * 1e-3, 100.0 + k * 1e-3 + 1e-4) is None
+    return comp
+
+
+def _at(m: int, t: float) -> float:
+    """A monotonic time at which a control from sample t acts m periods later."""
+    return 100.0 + 1e-4 + t + (m - 0.5) * 1e-3
+
+
+def test_horizon_changes_only_after_settle_equal_measurements():
+    comp = _compensator(settle=3)
+    t = 4e-3
+    assert comp.predict(t, [1.0, 0.0], _at(1, t)).cause == "settling"
+    assert comp.predict(t, [1.0, 0.0], _at(1, t)).cause == "settling"
+    assert comp.predict(t, [1.0, 0.0], _at(1, t)).periods == 1     # third 1 in a row
+    for _ in range(2):                                             # two 2s: still 1
+        assert comp.predict(t, [1.0, 0.0], _at(2, t)).periods == 1
+    assert comp.predict(t, [1.0, 0.0], _at(2, t)).periods == 2     # the third 2
+    fixed = _compensator(settle=50, fixed=3)
+    assert fixed.predict(t, [1.0, 0.0], _at(1, t)).periods == 3    # a fixed m at once
+
+
+def test_prediction_starts_from_the_reported_control_then_the_controls_sent():
+    dt = 1e-3
+    comp = _compensator()
+    t = 4e-3
+    p1 = comp.predict(t, [1.0, 0.5], _at(1, t))
+    assert p1.cause is None and p1.periods == 1 and p1.t == t + dt
+    assert p1.x == ModelPredictor([0.0, 0.0], dt).predict([1.0, 0.5], [0.0])  # nothing sent
+    comp.sent(t, p1, -3.0)                       # expected to act from t + dt
+    comp.applied.add(5e-3, 4.0)                  # the plant says: 4 from t = 5 ms on
+    p2 = comp.predict(5e-3, [1.0, 0.5], _at(2, 5e-3))
+    assert p2.periods == 2 and p2.t == 7e-3
+    # period [5, 6) ms: the report (4.0, not the -3.0 this controller expected there);
+    # period [6, 7) ms: of the controls sent, the newest due by then (-3.0)
+    want = _chain_exact(_chain_exact(np.array([1.0, 0.5]), 4.0, dt), -3.0, dt)
+    np.testing.assert_allclose(p2.x, want, rtol=1e-13, atol=1e-15)
+    assert comp.reported == 1 and comp.predicted == 2
+    comp.reset()
+    assert comp.predict(t, [1.0, 0.5], 100.0).cause == "no_estimate"

@@ -11,11 +11,14 @@ Each new output y_k makes the observer integrate its model over
 output between y_{k-1} and y_k (:meth:`PrescribedTimeObserver.step`, the
 call of pt_core's sampled-data simulation).  Lockstep: it waits until the
 control stamped t_{k-1} has arrived, so every run is identical.  Real time:
-each output is integrated to on its arrival with the latest control received
-(the subscription keeps only the newest output, so a late observer answers the
-present, not a backlog) and the control the plant held over that interval (the
-newest stamped a period before it: a control acts from the tick after its
-sample); a ``rate_hz`` timer reports a stale control.
+each output is integrated to on its arrival (the subscription keeps only the
+newest output, so a late observer answers the present, not a backlog) with the
+controls the plant held over that interval, as the plant reports them on
+``applied_control`` (:class:`pt_core.predict.AppliedControls`); without a report
+(a plant that does not publish it) with the newest control stamped a period
+before the interval (a control acts from the tick after its sample at the
+earliest), counted as ``events.no_applied_control``; a ``rate_hz`` timer reports
+a stale control.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.config import build_observer  # noqa: E402
+from pt_core.predict import AppliedControls, held_by_stamp, observe_over  # noqa: E402
 from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
@@ -58,6 +62,10 @@ class ObserverNode(ManagedNode):
         self.status_pub = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
         rt_qos = input_qos(self.params.deployment["qos.reliability"], self.lockstep)
+        self.applied = None
+        if not self.lockstep:   # before the output: a report is taken before its sample
+            self.applied = AppliedControls(1.0 / v["rate_hz"])
+            self.managed_input("applied_control", self._on_applied, qos)
         self.managed_input("output", self._on_output, rt_qos)
         self.managed_input("control", self._on_control, rt_qos)
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
@@ -80,6 +88,8 @@ class ObserverNode(ManagedNode):
         self.recent: deque = deque(maxlen=16)                 # real time: (stamp, u) received
         self.u_rx = time.monotonic()
         self.stale = False
+        if self.applied is not None:
+            self.applied.reset()
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
 
     def on_params(self, values: dict, built) -> None:
@@ -139,12 +149,19 @@ class ObserverNode(ManagedNode):
             self.recent.append((t, u))
             self.u_rx = time.monotonic()
 
+    def _on_applied(self, msg: Float64MultiArray) -> None:
+        """Real time: the plant holds u from its sample t on."""
+        res = self.health.accept(msg, ["t", "u"], "applied_control")
+        if res is not None:
+            t, (u,) = res
+            self.applied.add(t, u)
+
     def _process(self) -> None:
         """Lockstep: integrate to the pending output once u(t_prev) is known."""
         if self.pending is None or self.t_prev not in self.controls:
             return
         u = self.controls[self.t_prev]
-        self._step(u)
+        self._step([(self.t_prev, self.pending[0], u)])
         for old in [tc for tc in self.controls if tc < self.t_prev]:
             del self.controls[old]
 
@@ -164,26 +181,28 @@ class ObserverNode(ManagedNode):
             self.health.event("stale_control", f"no control for > {timeout} s")
         self._step(self._held_by_plant())
 
-    def _held_by_plant(self) -> float:
-        """Real time: the control the plant held over [t_prev, t].
-
-        A control stamped t_j reaches the plant after its tick for t_j and acts from the next
-        tick: over [t_prev, t] the plant held the newest control stamped at least one period
-        before t_prev (the latest received, when none is known yet).
+    def _held_by_plant(self) -> list[tuple[float, float, float]]:
+        """Real time: the controls the plant held over [t_prev, t] (its report), else the
+        newest control stamped at least a period before t_prev over the whole interval.
         """
+        t = self.pending[0]
+        pieces = self.applied.over(self.t_prev, t)
+        if pieces is not None:
+            return pieces
+        self.health.event("no_applied_control", f"no applied_control for [{self.t_prev}, {t}]"
+                                                ": the control from the stamps")
         dt = 1.0 / self.params.values["rate_hz"]
-        limit = self.t_prev - dt * (1.0 - 1e-6)
-        best, held = -math.inf, self.u_latest
-        for ts, u in self.recent:
-            if best <= ts <= limit:
-                best, held = ts, u
-        return held
+        return [(self.t_prev, t, held_by_stamp(self.recent, self.t_prev, dt, self.u_latest))]
 
-    def _step(self, u: float) -> None:
+    def _step(self, pieces: list[tuple[float, float, float]]) -> None:
+        """Integrate to the pending output over ``pieces`` [(start, end, u), ...] of held
+        control (lockstep: one, the same ``step`` as pt_core's simulation).
+        """
         t, y = self.pending
         try:
-            xhat = self.obs.step(self.t_prev, t - self.t_prev, u, self.y_prev, y)
+            xhat = observe_over(self.obs, pieces, self.t_prev, self.y_prev, t, y)
         except Exception as exc:  # never let an input take the node down
+            self.obs.reset(self.xhat)   # a step of several pieces may have done some
             self.health.drop("output:step_error", repr(exc))
             self.pending = None
             return
