@@ -277,7 +277,7 @@ class ControllerNode(ManagedNode):
         res = self.health.accept(msg, ["t", "u"], "applied_control")
         if res is not None:
             t, (u,) = res
-            self.comp.applied.add(t, u)
+            self.comp.report(t, u)
 
     def _realtime_input(self, t: float, x: list[float]) -> None:
         """Real time: note the input's arrival (for the delay); ``trigger: input``: answer it."""

@@ -333,14 +333,18 @@ class LatencyCompensator:
     """The controller's prediction of its input to the time the control will act.
 
     The horizon m (periods from the input's sample time to the application of the control
-    computed from it) is measured by :class:`ApplicationDelay` (or fixed, ``latency.periods``)
-    but *changes only after the measurement has said the same for ``settle`` consecutive
-    samples*: each change moves the time the law is evaluated at by whole periods, a jump of
-    the control that near tp, where the gains are largest, costs more than the prediction
-    gains.  The state is predicted with the exact model over the m periods, with the control
-    the plant held over each: the one it reported for the input's own period
-    (:meth:`applied`), later ones from the controls this controller sent (each at the time
-    it was predicted to act from).
+    computed from it) is measured, or fixed (``latency.periods``).  Measured: from the
+    plant's reports (:meth:`report`), which say from which sample on it applied each
+    control this controller sent, an exact delay per control; without reports (a plant that
+    does not publish ``applied_control``) estimated from the inputs' arrival times
+    (:class:`ApplicationDelay`).  The horizon *changes only after the measurement has said
+    the same for ``settle`` consecutive times*: each change moves the time the law is
+    evaluated at by whole periods, a jump of the control that near tp, where the gains are
+    largest, costs more than the prediction gains; until a first horizon is settled there is
+    no prediction.  The state is predicted with the exact model over the m periods, with the
+    control the plant held over each: the one it reported for the input's own period, later
+    ones from the controls sent (each from the sample the plant reported it from, or else
+    from the time it was predicted to act).
 
     Parameters
     ----------
@@ -352,6 +356,14 @@ class LatencyCompensator:
         ``latency.periods``: 0 = measure m, else m.
     settle : int
         Consecutive equal measurements before the horizon changes (1: follow every one).
+
+    Attributes
+    ----------
+    horizon : int or None
+        The periods predicted now (None: none settled yet).
+    predicted, reported, measured : int
+        Predictions made; of them, started from a reported control; delays measured from
+        the reports.
     """
 
     def __init__(self, a: Sequence[float], dt: float, fixed: int = 0, settle: int = 1) -> None:
@@ -366,18 +378,35 @@ class LatencyCompensator:
         """A new episode: no arrivals, reports, controls or horizon."""
         self.delay.reset()
         self.applied.reset()
-        self._sent: deque = deque(maxlen=MAX_PERIODS + 2)
+        self._sent: deque = deque(maxlen=4 * MAX_PERIODS)   # [acts from, u, input's t]
+        self._last_report: Optional[float] = None
         self.horizon: Optional[int] = None
         self._candidate: Optional[int] = None
         self._run = 0
-        self.predicted = 0
-        self.reported = 0
+        self.predicted = self.reported = self.measured = 0
 
     def arrived(self, t: float, received: float) -> Optional[str]:
         """An input of sample time ``t`` arrived at monotonic ``received``
         (:meth:`ApplicationDelay.observe`: None, or why it must not be predicted).
         """
         return self.delay.observe(t, received)
+
+    def report(self, t: float, u: float) -> None:
+        """The plant holds ``u`` from its sample at ``t`` on (``applied_control``).  A control
+        new since the last report is one this controller sent: its delay is measured.
+        """
+        self.applied.add(t, u)
+        if u == self._last_report:
+            return
+        self._last_report = u
+        for entry in reversed(self._sent):   # the newest control of that value
+            if entry[1] == u:
+                m = int(round((t - entry[2]) / self.dt))
+                if 1 <= m <= MAX_PERIODS:
+                    entry[0] = t
+                    self.measured += 1
+                    self._horizon(m)
+                return
 
     def _horizon(self, m: int) -> Optional[int]:
         """The horizon after the measurement ``m``: it becomes m once m was measured
@@ -403,7 +432,8 @@ class LatencyCompensator:
         if cause is None:
             m, cause = self.delay.periods(t, now)
         if cause is None:
-            m = self._horizon(m)
+            # the reports' delays when there are any, else this arrival's estimate
+            m = self.horizon if self.measured and not self.delay.fixed else self._horizon(m)
             if m is None:
                 cause = "settling"
         if cause is not None:
@@ -423,7 +453,7 @@ class LatencyCompensator:
     def sent(self, t: float, prediction: Prediction, u: float) -> None:
         """The control ``u`` computed for the input of time ``t`` was published."""
         acts = prediction.t if prediction.periods else t + self.dt
-        self._sent.append((acts, float(u)))
+        self._sent.append([acts, float(u), t])
 
     def _sent_for(self, t: float) -> float:
         """The control held in the period from ``t``: of the controls sent, the one expected
@@ -431,7 +461,7 @@ class LatencyCompensator:
         """
         eps = 1e-9 * self.dt
         best, held = -math.inf, 0.0
-        for ts, u in self._sent:
+        for ts, u, _ in self._sent:
             if best <= ts <= t + eps:   # equal times: the later sent wins, as at the plant
                 best, held = ts, u
         return held

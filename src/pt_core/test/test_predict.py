@@ -223,7 +223,7 @@ def test_prediction_starts_from_the_reported_control_then_the_controls_sent():
     assert p1.cause is None and p1.periods == 1 and p1.t == t + dt
     assert p1.x == ModelPredictor([0.0, 0.0], dt).predict([1.0, 0.5], [0.0])  # nothing sent
     comp.sent(t, p1, -3.0)                       # expected to act from t + dt
-    comp.applied.add(5e-3, 4.0)                  # the plant says: 4 from t = 5 ms on
+    comp.report(5e-3, 4.0)                       # the plant says: 4 from t = 5 ms on
     p2 = comp.predict(5e-3, [1.0, 0.5], _at(2, 5e-3))
     assert p2.periods == 2 and p2.t == 7e-3
     # period [5, 6) ms: the report (4.0, not the -3.0 this controller expected there);
@@ -233,3 +233,22 @@ def test_prediction_starts_from_the_reported_control_then_the_controls_sent():
     assert comp.reported == 1 and comp.predicted == 2
     comp.reset()
     assert comp.predict(t, [1.0, 0.5], 100.0).cause == "no_estimate"
+
+
+def test_the_plants_reports_measure_the_delay_of_each_control():
+    """Controls of samples 4..9 ms; the plant reports each from two periods later: the
+    horizon becomes 2 after ``settle`` reports, whatever the arrival times say (1 here).
+    """
+    dt = 1e-3
+    comp = _compensator(settle=3)
+    for k in range(4, 10):
+        t = k * dt
+        pred = comp.predict(t, [1.0, 0.0], _at(1, t))
+        comp.sent(t, pred, float(k))                 # u = k: each control told apart
+        if k >= 5:
+            comp.report((k - 1 + 2) * dt, float(k - 1))   # the previous one, 2 periods on
+            comp.report((k - 1 + 2) * dt, float(k - 1))   # repeated: measured once
+    assert comp.measured == 5 and comp.horizon == 2
+    assert comp.predict(10 * dt, [1.0, 0.0], _at(1, 10 * dt)).periods == 2
+    comp.report(20 * dt, 123.0)                      # not a control it sent: nothing
+    assert comp.measured == 5
