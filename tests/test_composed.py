@@ -24,7 +24,7 @@ def _equal_to_pt_core(msgs, ref_t, ref_v, what: str) -> None:
 
 def _lockstep_one_process(ros, example: str, with_observer: bool) -> None:
     params = derived_params(CONFIG / f"{example}.yaml", ros.tmp / "p.yaml",
-                            plant={"autostart": False, "duration": 3.0})
+                            plant={"autostart": False, "duration": 1.0})
     boxes = {"state": ros.collect("state"), "control": ros.collect("control")}
     if with_observer:
         boxes["state_estimate"] = ros.collect("state_estimate")

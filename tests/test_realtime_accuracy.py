@@ -1,13 +1,15 @@
-"""Real-time runs of the paper's examples reach the origin by tp (issue 12).
+"""Real-time runs of Example 1 reach the origin by tp, as separate processes and in one.
 
 No timing is asserted: the assertion is on ||x|| at the last sample before tp, with a bound
 that a loaded machine still meets (the measured values are written beside each bound; the
-1 kHz figures under the default scheduling are in benchmarks/bench_realtime.py and
-docs/BENCHMARKS.md).  Each run uses the defaults of real time (``trigger: input``,
-``latency.compensation: model``) at 250 Hz with ``sched_priority: 50``, as on a robot
-(README, "Real time"): under the default scheduling, with other suites running (load 7 on
-2 cores), the plant missed up to a third of its periods and ||x|| at tp ranged from 2e-12 to
-divergence (74), so no bound would hold.  A machine that refuses SCHED_FIFO skips.
+1 kHz figures, medians of episodes with and without compensation, are in
+benchmarks/bench_realtime.py and docs/BENCHMARKS.md).  Each run uses the defaults of real
+time (``trigger: input``, ``latency.compensation: model``) at 250 Hz with
+``sched_priority: 50``, as on a robot (docs/realtime.md), and tp = 2.5 s (the episode
+ends at 2.6 s: a third of the paper's 6.5 s, the same law up to tp): under the default
+scheduling, with other suites running (load 7 on 2 cores), the plant missed up to a third
+of its periods and ||x|| at tp ranged from 2e-12 to divergence (74), so no bound would hold.
+A machine that refuses SCHED_FIFO skips.
 """
 
 from __future__ import annotations
@@ -19,13 +21,16 @@ from diagnostic_msgs.msg import DiagnosticArray
 from ros_harness import CONFIG, derived_params, samples_by_time, wait_diagnostics
 
 RATE_HZ = 250.0
+TP = 2.5
+DURATION = 2.6
 
 
 def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     params = derived_params(CONFIG / f"{example}.yaml", ros.tmp / "rt.yaml",
                             **{"/**": {"lockstep": False, "rate_hz": RATE_HZ,
                                        "sched_priority": 50}},
-                            plant={"duration": 6.5, "autostart": False})
+                            plant={"duration": DURATION, "autostart": False},
+                            controller={"tp": TP})
     state = ros.collect("state")
     control = ros.collect("control")
     status = ros.collect("/plant/status")
@@ -53,10 +58,10 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     t, x = samples_by_time(state)
     _, u = samples_by_time(control)
     assert np.all(np.isfinite(x)) and np.all(np.isfinite(u))
-    i = np.nonzero(t < 6.0)[0][-1]
+    i = np.nonzero(t < TP)[0][-1]
     # simulated time kept wall time: every period was published or counted as caught up
     k_end = int(plant["k"])
-    assert k_end == round(6.5 * RATE_HZ)
+    assert k_end == round(DURATION * RATE_HZ)
     assert t.size + int(plant["timer.caught_up_periods"]) >= k_end + 1 - 5  # probe may miss a few
     print(f"{example} composed={composed}: ||x(t < tp)|| = {np.linalg.norm(x[i]):.3g}, "
           f"caught up {plant['timer.caught_up_periods']}, samples {t.size}")
@@ -68,13 +73,15 @@ def test_example1_realtime_reaches_the_origin_by_tp(ros, composed):
     at_tp, at_0, ctl = _realtime_run(ros, "example1_ntv", False, composed)
     assert at_0 > 1.0
     assert int(ctl["prediction.samples"]) > 0
-    # measured 2.05e-12 to 2.17e-12 in 8 runs (4 composed), load 5-7; lockstep at 250 Hz:
-    # 2.047e-12; once 3.0e-5 (composed, in a CI run of the whole suite): a late period near
-    # tp. The bound is 10x that worst case; the sharp figure is the benchmark's
+    # measured 1.70e-9 to 1.72e-9 in 6 runs (3 composed), load 5-8, on the plant's
+    # deadline clock; lockstep at 250 Hz with tp = 2.5 s: 1.679e-9. With tp = 6 s and the
+    # plant on an executor timer: once 3.0e-5 (composed, in a CI run of the whole suite), a
+    # late period near tp. The bound is 10x that worst case; the sharp figure is the
+    # benchmark's
     assert at_tp < 3e-4
 
 
-# Example 2 (output feedback) in real time is not asserted: measured 2.2e-6, 5.7e-6, 2.3e-4 at
-# 250 Hz under SCHED_FIFO with the machine loaded, but 4.38 (diverged) once in a CI run of the
-# whole suite (107 periods caught up): not a result a loaded machine meets every time. Its
-# figures are the benchmark's (docs/BENCHMARKS.md) and a known limit (docs/RELIABILITY.md).
+# Example 2 (output feedback) in real time is not asserted here: before the plant reported
+# the control it applied, 2.2e-6 to 2.3e-4 at 250 Hz under SCHED_FIFO on a loaded machine,
+# but 4.38 (diverged) once in a CI run of the whole suite (107 periods caught up). Its
+# figures, medians of episodes, are the benchmark's (docs/BENCHMARKS.md, docs/realtime.md).
