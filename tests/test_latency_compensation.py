@@ -22,7 +22,9 @@ LABELS = ["t", "x1", "x2", "x3"]
 def test_bad_inputs_fall_back_without_prediction_and_are_counted(ros):
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "rt.yaml",
                             **{"/**": {"lockstep": False}},
-                            controller={"input_timeout": 0.0})
+                            # settle 1: every on-time sample is predicted (the probe plays a
+                            # plant without applied_control: the delay from the arrivals)
+                            controller={"input_timeout": 0.0, "latency.settle": 1})
     control = ros.collect("control")
     diag = ros.collect("/diagnostics", DiagnosticArray)
     ros.start("pt_controller", "controller_node", params)

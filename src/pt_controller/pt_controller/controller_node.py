@@ -156,8 +156,18 @@ class ControllerNode(ManagedNode):
         if timeout > 0.0 and time.monotonic() - self.last_rx > timeout:
             self._publish_stale(self.last_input[0], timeout)
             return
+        if self._awaiting is not None and time.monotonic() - self.last_rx >= self.comp.dt:
+            self.health.event("applied_control_late", f"no applied_control for t = "
+                              f"{self._awaiting} a period after its input: answered without")
+            self._answer()
+            return
         if self.on_input:
             return
+        self._answer()
+
+    def _answer(self) -> None:
+        """Evaluate the law on the latest input (real time)."""
+        self._awaiting = None
         self._fresh()
         self._evaluate(*self.last_input)
 
@@ -269,6 +279,7 @@ class ControllerNode(ManagedNode):
 
     def _clear_prediction(self) -> None:
         self.arrival_cause: Optional[str] = None
+        self._awaiting: Optional[float] = None   # an input waiting for the plant's report
         if getattr(self, "comp", None) is not None:
             self.comp.reset()
 
@@ -278,13 +289,23 @@ class ControllerNode(ManagedNode):
         if res is not None:
             t, (u,) = res
             self.comp.report(t, u)
+            if self._awaiting is not None and self.comp.applied.at(self._awaiting) is not None:
+                self._answer()
 
     def _realtime_input(self, t: float, x: list[float]) -> None:
-        """Real time: note the input's arrival (for the delay); ``trigger: input``: answer it."""
+        """Real time: note the input's arrival (for the delay); ``trigger: input``: answer it,
+        once the plant's report of its sample is there when compensating (two topics keep no
+        order between them: the report, published first, may be taken after the input; the
+        timer answers without it a period later).
+        """
         self.arrival_cause = self.comp.arrived(t, self.last_rx)
-        if self.on_input:
-            self._fresh()
-            self._evaluate(t, x)
+        if not self.on_input:
+            return
+        if self.params.values["latency.compensation"] == "model" and self.comp.applied.seen \
+                and self.comp.applied.at(t) is None:
+            self._awaiting = t
+            return
+        self._answer()
 
     def _predicted(self, t: float, x: list[float]) -> Prediction:
         """Where to evaluate the law: the input itself in lockstep or without compensation;

@@ -58,9 +58,12 @@ PERIODS = ParamSpec(
     "application of the control computed from it (0 = measured by the controller from the "
     "arrival times of its inputs).", lo=0, hi=MAX_PERIODS)
 SETTLE = ParamSpec(
-    "latency.settle", "int", 1,
-    "Real time, latency.compensation: model: consecutive samples a newly measured delay "
-    "must persist before the prediction horizon changes to it (1 = at once).", lo=1, hi=100000)
+    "latency.settle", "int", 20,
+    "Real time, latency.compensation: model: the prediction horizon becomes a measured delay "
+    "only once this many consecutive controls had it (no prediction before the first; 1 = "
+    "follow every measurement). Each change of the horizon moves the law's time by whole "
+    "periods, which near tp costs more than the prediction gains (docs/realtime.md).",
+    lo=1, hi=100000)
 TRIGGER = ParamSpec(
     "trigger", "string", "input",
     "Real time: input (compute on the arrival of each input: the plant's timer sets the "
@@ -254,7 +257,8 @@ class AppliedControls:
 
     In real time the plant applies, from each of its samples on, the newest control it has
     received, and says which with the sample.  Periods it integrated without publishing them
-    (a late tick catching up) held the control of its next published sample.
+    (a late tick catching up) held the control of its next published sample.  A report of an
+    earlier sample than the last one is of a new episode: the old ones are forgotten then.
 
     Parameters
     ----------
@@ -272,9 +276,14 @@ class AppliedControls:
         self.reset()
 
     def reset(self) -> None:
-        """Forget every report (a new episode)."""
+        """Forget every report."""
         self._u: dict[int, float] = {}
         self._order: deque = deque()
+
+    @property
+    def seen(self) -> bool:
+        """Whether there are reports (of this episode)."""
+        return bool(self._u)
 
     def _index(self, t: float) -> int:
         return int(round(t / self.dt))
@@ -282,6 +291,8 @@ class AppliedControls:
     def add(self, t: float, u: float) -> None:
         """The plant holds ``u`` from its sample at ``t`` on."""
         k = self._index(t)
+        if self._order and k < self._order[-1]:
+            self.reset()   # the plant's sample time restarted: a new episode
         if k not in self._u:
             self._order.append(k)
             if len(self._order) > self.keep:
@@ -341,10 +352,12 @@ class LatencyCompensator:
     the same for ``settle`` consecutive times*: each change moves the time the law is
     evaluated at by whole periods, a jump of the control that near tp, where the gains are
     largest, costs more than the prediction gains; until a first horizon is settled there is
-    no prediction.  The state is predicted with the exact model over the m periods, with the
-    control the plant held over each: the one it reported for the input's own period, later
-    ones from the controls sent (each from the sample the plant reported it from, or else
-    from the time it was predicted to act).
+    no prediction.  For the same reason, with the reports every input is predicted with the
+    horizon, also one that :class:`ApplicationDelay` would leave out (late, after a gap).
+    The state is predicted with the exact model over the m periods, with the control the
+    plant held over each: the one it reported for the input's own period, later ones from
+    the controls sent (each from the sample the plant reported it from, or else from the
+    time it was predicted to act).
 
     Parameters
     ----------
@@ -366,7 +379,8 @@ class LatencyCompensator:
         the reports.
     """
 
-    def __init__(self, a: Sequence[float], dt: float, fixed: int = 0, settle: int = 1) -> None:
+    def __init__(self, a: Sequence[float], dt: float, fixed: int = 0,
+                 settle: int = SETTLE.default) -> None:
         self.predictor = ModelPredictor(a, dt)
         self.delay = ApplicationDelay(dt, fixed)
         self.applied = AppliedControls(dt)
@@ -375,9 +389,11 @@ class LatencyCompensator:
         self.reset()
 
     def reset(self) -> None:
-        """A new episode: no arrivals, reports, controls or horizon."""
+        """A new episode: no arrivals, controls or horizon (the plant's reports of the new
+        episode, which may come before its first input, are kept: :class:`AppliedControls`
+        forgets the old ones itself).
+        """
         self.delay.reset()
-        self.applied.reset()
         self._sent: deque = deque(maxlen=4 * MAX_PERIODS)   # [acts from, u, input's t]
         self._last_report: Optional[float] = None
         self.horizon: Optional[int] = None
@@ -428,14 +444,19 @@ class LatencyCompensator:
         """The law's time and state for the input ``(t, x)`` evaluated at monotonic ``now``;
         ``cause``: the arrival's (from :meth:`arrived`).
         """
-        m = None
-        if cause is None:
-            m, cause = self.delay.periods(t, now)
-        if cause is None:
-            # the reports' delays when there are any, else this arrival's estimate
-            m = self.horizon if self.measured and not self.delay.fixed else self._horizon(m)
-            if m is None:
-                cause = "settling"
+        if self.measured and not self.delay.fixed:
+            # the delay from the plant's reports: every input is predicted the same way, also
+            # one that came late or after a gap (switching the prediction off for one sample
+            # would move the law's time back by the horizon, at the largest gains near tp)
+            m, cause = self.horizon, None if self.horizon else "settling"
+        else:
+            m = None
+            if cause is None:
+                m, cause = self.delay.periods(t, now)
+            if cause is None:
+                m = self._horizon(m)
+                if m is None:
+                    cause = "settling"
         if cause is not None:
             return Prediction(t, list(x), 0, cause)
         dt = self.dt

@@ -148,8 +148,10 @@ def test_applied_controls_cover_an_interval_and_a_catch_up_gap():
     assert rep.over(5 * dt, 7 * dt) is None                 # period 6: not reported yet
     rep.add(6 * dt, 8.0)                                     # keep = 4: sample 0 forgotten
     assert rep.at(0.0) is None and rep.at(6 * dt) == 8.0
+    rep.add(0.0, 3.0)                                        # t restarted: a new episode
+    assert rep.seen and rep.at(6 * dt) is None and rep.at(0.0) == 3.0
     rep.reset()
-    assert rep.over(0.0, dt) is None
+    assert not rep.seen and rep.over(0.0, dt) is None
 
 
 def _observer(after_T="open_loop", T=0.5):

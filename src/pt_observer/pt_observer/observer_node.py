@@ -88,8 +88,6 @@ class ObserverNode(ManagedNode):
         self.recent: deque = deque(maxlen=16)                 # real time: (stamp, u) received
         self.u_rx = time.monotonic()
         self.stale = False
-        if self.applied is not None:
-            self.applied.reset()
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
 
     def on_params(self, values: dict, built) -> None:
@@ -129,6 +127,7 @@ class ObserverNode(ManagedNode):
             self.health.event("control_rerequested", f"no control for t = {self.t_prev} yet")
             self._publish(self.t_prev)
         self.pending = (t, y)
+        self.pending_rx = time.monotonic()
         if self.lockstep:
             self._process()
         else:
@@ -150,11 +149,15 @@ class ObserverNode(ManagedNode):
             self.u_rx = time.monotonic()
 
     def _on_applied(self, msg: Float64MultiArray) -> None:
-        """Real time: the plant holds u from its sample t on."""
+        """Real time: the plant holds u from its sample t on (an output waiting for it is
+        integrated now).
+        """
         res = self.health.accept(msg, ["t", "u"], "applied_control")
         if res is not None:
             t, (u,) = res
             self.applied.add(t, u)
+            if self.pending is not None:
+                self._tick()
 
     def _process(self) -> None:
         """Lockstep: integrate to the pending output once u(t_prev) is known."""
@@ -166,8 +169,16 @@ class ObserverNode(ManagedNode):
             del self.controls[old]
 
     def _tick(self) -> None:
-        """Real time: integrate to the newest output with the latest control."""
+        """Real time (an output, a report, the timer): integrate to the newest output with the
+        controls the plant held, once they are reported (an output can be taken before the
+        reports of the periods it ends: topics keep no order between them; a report later
+        than a period is given up for the stamp rule).
+        """
         if self.pending is None or self.u_latest is None:
+            return
+        pieces = self.applied.over(self.t_prev, self.pending[0])
+        if pieces is None and self.applied.seen and \
+                time.monotonic() - self.pending_rx < 1.0 / self.params.values["rate_hz"]:
             return
         timeout = self.params.values["input_timeout"]
         stale = timeout > 0.0 and time.monotonic() - self.u_rx > timeout
@@ -179,16 +190,13 @@ class ObserverNode(ManagedNode):
                 if stale else "running")
         if stale:
             self.health.event("stale_control", f"no control for > {timeout} s")
-        self._step(self._held_by_plant())
+        self._step(pieces if pieces is not None else self._held_by_stamp())
 
-    def _held_by_plant(self) -> list[tuple[float, float, float]]:
-        """Real time: the controls the plant held over [t_prev, t] (its report), else the
-        newest control stamped at least a period before t_prev over the whole interval.
+    def _held_by_stamp(self) -> list[tuple[float, float, float]]:
+        """Real time without the plant's report: the newest control stamped at least a
+        period before t_prev, over the whole interval.
         """
         t = self.pending[0]
-        pieces = self.applied.over(self.t_prev, t)
-        if pieces is not None:
-            return pieces
         self.health.event("no_applied_control", f"no applied_control for [{self.t_prev}, {t}]"
                                                 ": the control from the stamps")
         dt = 1.0 / self.params.values["rate_hz"]
