@@ -421,7 +421,12 @@ def test_plant_stale_control_when_controller_stopped(ros):
     ros.spin_until(lambda: len(status) and status[-1].data[0] >= 0.3, 30.0, "t = 0.3")
     send_signal(ctrl, signal.SIGSTOP)
     try:
-        spin_for(ros, 1.5)                # > the 1 s period of /diagnostics
+        # > the 1 s period of /diagnostics, and not much more: a process stopped while more
+        # than about 500 messages queue for it loses some, and its reliable readers then
+        # wait for the writer's next heartbeat (seconds): 1.5 s at 200 Hz with state and
+        # applied_control failed 6 of 10 runs (no input for 2.7 s and more after SIGCONT;
+        # docs/RELIABILITY.md), 1.1 s passed 5 of 5
+        spin_for(ros, 1.1)
     finally:
         send_signal(ctrl, signal.SIGCONT)
     ros.spin_until(lambda: _done(status), 60.0, "the episode to finish")

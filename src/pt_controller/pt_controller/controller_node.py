@@ -89,7 +89,7 @@ class ControllerNode(ManagedNode):
         self.pub = self.managed_publisher("control", ["t", "u"], qos)
         self.status_pub = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
-        self._setup_prediction(v, qos)   # applied_control before the input: taken first
+        self._setup_prediction(v)   # applied_control before the input: taken first
         self.managed_input(self.topic, self._on_input,
                            input_qos(self.params.deployment["qos.reliability"], self.lockstep))
         self._setup_reference(qos)
@@ -156,7 +156,7 @@ class ControllerNode(ManagedNode):
         if timeout > 0.0 and time.monotonic() - self.last_rx > timeout:
             self._publish_stale(self.last_input[0], timeout)
             return
-        if self._awaiting is not None and time.monotonic() - self.last_rx >= self.comp.dt:
+        if self._awaiting is not None and time.monotonic() - self._awaiting_since >= self.comp.dt:
             self.health.event("applied_control_late", f"no applied_control for t = "
                               f"{self._awaiting} a period after its input: answered without")
             self._answer()
@@ -167,7 +167,7 @@ class ControllerNode(ManagedNode):
 
     def _answer(self) -> None:
         """Evaluate the law on the latest input (real time)."""
-        self._awaiting = None
+        self._awaiting = self._awaiting_since = None
         self._fresh()
         self._evaluate(*self.last_input)
 
@@ -266,7 +266,7 @@ class ControllerNode(ManagedNode):
             self._prediction_values()
 
     # -- real time: input trigger and latency compensation (pt_core.predict) -----------
-    def _setup_prediction(self, v: dict, qos) -> None:
+    def _setup_prediction(self, v: dict) -> None:
         """The latency compensation of real time and the plant's ``applied_control`` (none
         in lockstep).
         """
@@ -275,11 +275,15 @@ class ControllerNode(ManagedNode):
         if not self.lockstep:
             self.comp = LatencyCompensator(v["system.a"], 1.0 / v["rate_hz"],
                                            v["latency.periods"], v["latency.settle"])
-            self.managed_input("applied_control", self._on_applied, qos)
+            # the newest report only, like an input: a reliable reader that keeps them all
+            # waits for a lost one to be resent (seconds, after a stall) before the next
+            self.managed_input("applied_control", self._on_applied,
+                               input_qos(self.params.deployment["qos.reliability"], False))
 
     def _clear_prediction(self) -> None:
         self.arrival_cause: Optional[str] = None
         self._awaiting: Optional[float] = None   # an input waiting for the plant's report
+        self._awaiting_since: Optional[float] = None   # since when inputs wait
         if getattr(self, "comp", None) is not None:
             self.comp.reset()
 
@@ -304,6 +308,8 @@ class ControllerNode(ManagedNode):
         if self.params.values["latency.compensation"] == "model" and self.comp.applied.seen \
                 and self.comp.applied.at(t) is None:
             self._awaiting = t
+            if self._awaiting_since is None:   # a newer input waits no longer than the first
+                self._awaiting_since = self.last_rx
             return
         self._answer()
 

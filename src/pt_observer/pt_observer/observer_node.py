@@ -65,7 +65,10 @@ class ObserverNode(ManagedNode):
         self.applied = None
         if not self.lockstep:   # before the output: a report is taken before its sample
             self.applied = AppliedControls(1.0 / v["rate_hz"])
-            self.managed_input("applied_control", self._on_applied, qos)
+            # the newest report only, like the inputs: a reliable reader that keeps them all
+            # waits for a lost one to be resent (seconds, after a stall) before the next;
+            # a report it skipped is covered by the next one (AppliedControls.over)
+            self.managed_input("applied_control", self._on_applied, rt_qos)
         self.managed_input("output", self._on_output, rt_qos)
         self.managed_input("control", self._on_control, rt_qos)
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))

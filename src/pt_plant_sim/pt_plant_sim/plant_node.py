@@ -188,8 +188,12 @@ class PlantNode(ManagedNode):
     def t(self) -> float:
         return sample_time(self.k, self.rate)
 
-    def _publish_sample(self, applied: Optional[float] = None) -> None:
-        """Publish sample k; ``applied`` (real time): the control held from it on."""
+    def _publish_sample(self, applied: Optional[float] = None,
+                        stale: Optional[bool] = None) -> None:
+        """Publish sample k; ``applied`` (real time): the control held from it on.  The status
+        says the control of the period that ended at k, and whether it was stale (``stale``,
+        default the current state).
+        """
         if self.joint_io is not None:   # ros2_control joint mode
             self._sent[self.k % SENT_RING] = (self.k, time.monotonic())
             self.joint_io.publish_sample(applied)
@@ -212,7 +216,8 @@ class PlantNode(ManagedNode):
             self.pub_output.publish(t, [y])
         if self.pub_clock is not None and self.pub_clock.get_subscription_count():
             self.pub_clock.publish(ClockMsg(clock=Time(nanoseconds=round(t * 1e9)).to_msg()))
-        self.pub_status.publish(t, [float(self.k), float(self.done), self.u, float(self.stale)])
+        stale = self.stale if stale is None else stale
+        self.pub_status.publish(t, [float(self.k), float(self.done), self.u, float(stale)])
         self.last_publish = time.monotonic()
 
     def _advance(self, u: float) -> None:
@@ -317,8 +322,9 @@ class PlantNode(ManagedNode):
             self.timing.tick(now)
             if not self._keep_wall_time(now):
                 return
+            was_stale = self.stale   # of the period that ends here, as the status says
             u = self._held_control(now)
-            self._publish_sample(u)
+            self._publish_sample(u, was_stale)
             self._advance(u)
 
     # -- real time: simulated time keeps wall time --------------------------------------------
