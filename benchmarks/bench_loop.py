@@ -7,10 +7,15 @@ processes (the middleware's limit here), the state-feedback lockstep loop
 (plant -> controller -> plant, Example 1) and the output-feedback loop (plant
 -> observer -> controller -> plant, Example 2), each with the
 SingleThreadedExecutor and the EventsExecutor (the nodes' ``executor``
-parameter), reliable QoS.  Also: real-time
+parameter), reliable QoS; all nodes in one process (``pt_composed``) against the
+ping-pong, in rounds (the median of the paired ratios).  Also: real-time
 mode at 500 Hz and 1 kHz (plant timer jitter, missed periods and loop
 latency from its /diagnostics, CPU per node), with the default scheduling and
-with ``sched_priority: 50``, each against a bare rclpy timer in the same run;
+with ``sched_priority: 50``, each against a bare rclpy timer running at the same time
+(the same load), in rounds (median, min, max; the row's ratio is the median of the
+paired ratios); the alternatives of the plant's clock (bare timers on a thread of their
+own: ``clock_nanosleep`` to absolute deadlines, a relative sleep, an Event wait) beside
+the bare rclpy timer, all four at the same time;
 record_node throughput (two topics at 1-4 kHz each, messages lost), resident
 memory of each node process against a bare rclpy node, and (full run only) a
 2-minute memory soak (bench_soak.py; ``make soak`` runs 10 minutes).  Needs
@@ -23,6 +28,7 @@ import argparse
 import json
 import os
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -96,10 +102,12 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
             w.close()
 
 
-def realtime(rate: float, seconds: float, priority: int = 0) -> dict:
+def realtime(rate: float, seconds: float, priority: int = 0) -> tuple[dict, dict]:
     """Example 1 in real time: the plant's timer jitter, missed periods and loop latency
     (sample published -> first control computed from it received) from its /diagnostics,
-    and CPU per node.  ``priority`` > 0 runs the nodes with ``sched_priority`` (SCHED_FIFO).
+    and CPU per node; and a bare rclpy timer (:func:`bare_timer`) measured at the same
+    time.  ``priority`` > 0 runs the nodes (and the bare timer) with ``sched_priority``
+    (SCHED_FIFO).  Returns (plant figures, bare timer figures).
     """
     from std_srvs.srv import Trigger
     with tempfile.TemporaryDirectory() as d:
@@ -120,6 +128,7 @@ def realtime(rate: float, seconds: float, priority: int = 0) -> dict:
             fut = cli.call_async(Trigger.Request())
             w.spin_for(30.0, fut.done)
             t0 = time.monotonic()
+            bare = _start_bare(rate, seconds + 1.0, priority)
             w.spin_for(seconds + 1.5)
             el = time.monotonic() - t0
             last = diag[-1][1] if diag else {}
@@ -128,7 +137,7 @@ def realtime(rate: float, seconds: float, priority: int = 0) -> dict:
             res.update({f"cpu_{n}": (cpu_s(p.pid) - cpu0[n]) / el for n, p in nodes.items()})
             if res.get("ticks"):
                 res["missed_fraction"] = res["missed_periods"] / res["ticks"]
-            return res
+            return res, _bare_result(bare, seconds + 60)
         finally:
             w.close()
 
@@ -165,15 +174,64 @@ def recorder(rate: float, seconds: float) -> dict:
             w.close()
 
 
-def bare_timer(rate: float, seconds: float, priority: int = 0) -> dict:
-    """The same timer statistics for a bare rclpy node whose timer does nothing."""
+def _start_bare(rate: float, seconds: float, priority: int = 0, clock: str = "rclpy"):
+    """Start ``_bare_timer.py`` (on a reserved domain of its own); :func:`_bare_result`."""
     cmd = [sys.executable, str(ROOT / "benchmarks/_bare_timer.py"), "--rate", str(rate),
-           "--seconds", str(seconds), "--priority", str(priority)]
+           "--seconds", str(seconds), "--priority", str(priority), "--clock", clock]
     res, env = own_domain_env()
-    with res:
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 60,
-                             check=True, env=env)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return res, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True, env=env)
+
+
+def _bare_result(started, timeout: float) -> dict:
+    res, proc = started
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    finally:
+        res.release()
+    if proc.returncode != 0:
+        raise RuntimeError(f"_bare_timer.py exited {proc.returncode}: {err[-1000:]}")
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def bare_timer(rate: float, seconds: float, priority: int = 0, clock: str = "rclpy") -> dict:
+    """The same timer statistics for a bare timer that does nothing (``clock``: an rclpy
+    node's timer, or a DeadlineClock with that sleeper).
+    """
+    return _bare_result(_start_bare(rate, seconds, priority, clock), seconds + 60)
+
+
+def clock_alternatives(rate: float, seconds: float) -> dict:
+    """The bare rclpy timer and the three DeadlineClock sleepers, all four at once."""
+    started = {c: _start_bare(rate, seconds, 0, c)
+               for c in ("rclpy", "abstime", "relative", "event")}
+    return {c: _bare_result(s, seconds + 60) for c, s in started.items()}
+
+
+def _rounds(results: list[dict]) -> dict:
+    """The median of every numeric figure over rounds, its min and max (``spread``) and the
+    rounds themselves.
+    """
+    keys = [k for k, v in results[0].items() if isinstance(v, (int, float))
+            and not isinstance(v, bool)]
+    out: dict = {}
+    spread: dict = {}
+    for k in keys:
+        vals = [r[k] for r in results if isinstance(r.get(k), (int, float))]
+        out[k] = statistics.median(vals)
+        spread[k] = [min(vals), max(vals)]
+    out.update(spread=spread, rounds=results)
+    return out
+
+
+def _paired(a: list, b: list) -> dict:
+    """Median, min and max over rounds of the ratios ``a[i] / b[i]`` (rounds where either is
+    missing or b is 0 are left out: ``n`` says how many count).
+    """
+    r = [x / y for x, y in zip(a, b) if x is not None and y]
+    if not r:
+        return {"n": 0}
+    return {"median": statistics.median(r), "min": min(r), "max": max(r), "n": len(r)}
 
 
 def bare_node_rss() -> float:
@@ -197,6 +255,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=8.0, help="measurement window per case")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--quick", action="store_true", help="3 s windows, fewer cases, no soak")
+    ap.add_argument("--rounds", type=int, default=5,
+                    help="rounds of each real-time case and of the one-process lockstep")
     a = ap.parse_args(argv)
     sec = 3.0 if a.quick else a.seconds
     out: dict = {"date": time.strftime("%Y-%m-%d %H:%M"), "load_avg": os.getloadavg()[0]}
@@ -219,17 +279,32 @@ def main(argv=None) -> int:
     r = lockstep("example1_ntv.yaml", False, sec, "events", "best_effort")
     r["ratio_to_pingpong_same_qos"] = r["steps_per_s"] / pp_be["round_trips_per_s"]
     out["lockstep_ex1_events_best_effort"] = r
-    # all nodes in one process (pt_composed), against the two-process ping-pong above
-    r = lockstep("example1_ntv.yaml", False, sec, "events", composed=True)
-    r["ratio_to_pingpong_same_executor"] = r["steps_per_s"] / out["pingpong_events"][
-        "round_trips_per_s"]
+    # all nodes in one process (pt_composed), against the two-process ping-pong: in rounds
+    pps, comps = [], []
+    for _ in range(a.rounds if a.quick else max(a.rounds, 3)):
+        pps.append(pingpong(sec, "events"))
+        comps.append(lockstep("example1_ntv.yaml", False, sec, "events", composed=True))
+    r = _rounds(comps)
+    r["pingpong_events"] = _rounds(pps)
+    r["ratio_to_pingpong_same_executor"] = _paired([c["steps_per_s"] for c in comps],
+                                                   [p["round_trips_per_s"] for p in pps])
     out["lockstep_ex1_events_composed"] = r
     rt_sec = sec if a.quick else max(sec, 30.0)
-    for rate in ([1000.0] if a.quick else [500.0, 1000.0]):
-        out[f"realtime_{int(rate)}hz"] = realtime(rate, rt_sec)
-        out[f"bare_timer_{int(rate)}hz"] = bare_timer(rate, rt_sec)
-    out["realtime_1000hz_fifo50"] = realtime(1000.0, rt_sec, priority=50)
-    out["bare_timer_1000hz_fifo50"] = bare_timer(1000.0, rt_sec, priority=50)
+    for rate, prio in ([(1000.0, 0)] if a.quick else [(500.0, 0), (1000.0, 0)]) + \
+            [(1000.0, 50)]:
+        key = f"{int(rate)}hz" + (f"_fifo{prio}" if prio else "")
+        plants, bares = [], []
+        for _ in range(a.rounds):
+            p, b = realtime(rate, rt_sec, prio)
+            plants.append(p)
+            bares.append(b)
+        out[f"realtime_{key}"] = _rounds(plants)
+        out[f"bare_timer_{key}"] = _rounds(bares)
+        out[f"realtime_{key}"]["ratio_to_bare"] = {
+            k: _paired([p.get(k) for p in plants], [b.get(k) for b in bares])
+            for k in ("jitter_p99_ms", "missed_fraction")}
+    alts = [clock_alternatives(1000.0, min(rt_sec, 5.0)) for _ in range(a.rounds)]
+    out["clock_alternatives_1000hz"] = {c: _rounds([r[c] for r in alts]) for c in alts[0]}
     for rate in ([1000.0] if a.quick else [1000.0, 2000.0, 4000.0]):
         out[f"recorder_{int(rate)}hz_x2_topics"] = recorder(rate, 2.0 if a.quick else 5.0)
     out["bare_rclpy_node_rss_mb"] = bare_node_rss()

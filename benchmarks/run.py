@@ -7,9 +7,10 @@ Benchmarks are not tests: they measure on a shared, noisy machine and report
 ratios measured in the same run (see docs/BENCHMARKS.md, which also says how
 long each command takes).  The table has one row per headline figure: its
 value, the reference measured in the same run, their ratio, and the target of
-issue 6 where there is one.  The JSON object holds every figure of the three
-scripts (``laws``, ``loop``, ``realtime``: bench_realtime.py, issue 12) and the same rows
-(``summary``).
+issue 6 where there is one.  A figure measured in rounds or episodes (the real-time
+ones) is their median, shown with its min and max (``spread``, and ``reference_spread``
+for the reference).  The JSON object holds every figure of the three scripts (``laws``,
+``loop``, ``realtime``: bench_realtime.py) and the same rows (``summary``).
 """
 
 from __future__ import annotations
@@ -42,12 +43,15 @@ def _run(script: str, quick: bool) -> dict:
 
 
 def _row(figure: str, value: float, unit: str, reference: str = "", ref_value=None,
-         target: str = "", met=None, ratio=None) -> dict:
-    """One row of the table; ``ratio`` defaults to ``value / ref_value``."""
+         target: str = "", met=None, ratio=None, spread=None, ref_spread=None) -> dict:
+    """One row of the table; ``ratio`` defaults to ``value / ref_value``; ``spread`` and
+    ``ref_spread``: (min, max) of a median's rounds.
+    """
     if ratio is None and ref_value:
         ratio = value / ref_value
     return {"figure": figure, "value": value, "unit": unit, "reference": reference,
-            "reference_value": ref_value, "ratio": ratio, "target": target, "met": met}
+            "reference_value": ref_value, "ratio": ratio, "target": target, "met": met,
+            "spread": spread, "reference_spread": ref_spread}
 
 
 def summary_rows(result: dict) -> list[dict]:
@@ -98,21 +102,7 @@ def summary_rows(result: dict) -> list[dict]:
         r = loop["lockstep_ex1_events_best_effort"]["steps_per_s"]
         rows.append(_row("lockstep Example 1, events, best effort", r, "steps/s",
                          "ping-pong, best effort", pp))
-    for key in ("realtime_500hz", "realtime_1000hz", "realtime_1000hz_fifo50"):
-        bare = key.replace("realtime", "bare_timer")
-        if key not in loop or "jitter_p99_ms" not in loop[key]:
-            continue
-        r, ref = loop[key], loop.get(bare, {})
-        kilo = key.startswith("realtime_1000hz")
-        rows.append(_row(f"{key} jitter p99", r["jitter_p99_ms"], "ms", f"{bare} p99",
-                         ref.get("jitter_p99_ms"), "< 0.3 ms" if kilo else "",
-                         r["jitter_p99_ms"] < 0.3 if kilo else None))
-        rows.append(_row(f"{key} missed periods", 100.0 * r["missed_fraction"], "%",
-                         f"{bare} missed", 100.0 * ref["missed_fraction"] if ref else None,
-                         "< 0.5 %" if kilo else "", r["missed_fraction"] < 0.005 if kilo else None))
-        for q in ("p50", "p99"):
-            if f"latency.{q}_ms" in r:
-                rows.append(_row(f"{key} latency {q}", r[f"latency.{q}_ms"], "ms"))
+    rows += timer_rows(loop)
     for key in sorted(k for k in loop if k.startswith("recorder_")):
         rec = loop[key]
         rows.append(_row(f"{key} lost", rec["lost"], "messages", target="0",
@@ -136,57 +126,111 @@ def summary_rows(result: dict) -> list[dict]:
     return rows
 
 
+#: The real-time timer rows: the plant's clock against a bare rclpy timer measured at the
+#: same time; only the 1 kHz default-scheduling case is judged (issue 19: ratio <= 1.5).
+TIMER_TARGET = 1.5
+
+
+def _spread(d: dict, key: str, scale: float = 1.0):
+    lo_hi = d.get("spread", {}).get(key)
+    return None if lo_hi is None else (scale * lo_hi[0], scale * lo_hi[1])
+
+
+def _timer_ratio(r: dict, bare: dict, key: str):
+    """The median of the paired per-round ratios when the rounds gave them, else the ratio
+    of the medians; a bare timer that missed nothing: 1 if the plant did not either.
+    """
+    paired = r.get("ratio_to_bare", {}).get(key, {})
+    if paired.get("n"):
+        return paired["median"]
+    if key not in bare:
+        return None
+    if bare[key]:
+        return r[key] / bare[key]
+    return 1.0 if r[key] == 0 else float("inf")
+
+
+def timer_rows(loop: dict) -> list[dict]:
+    """The plant's timer (jitter p99, missed periods) and loop latency in real time."""
+    rows = []
+    for key in ("realtime_500hz", "realtime_1000hz", "realtime_1000hz_fifo50"):
+        if key not in loop or "jitter_p99_ms" not in loop[key]:
+            continue
+        r, bare = loop[key], loop.get(key.replace("realtime", "bare_timer"), {})
+        judged = key == "realtime_1000hz"
+        for what, k, unit, scale in (("jitter p99", "jitter_p99_ms", "ms", 1.0),
+                                     ("missed periods", "missed_fraction", "%", 100.0)):
+            ratio = _timer_ratio(r, bare, k)
+            ok = None if not judged or ratio is None else ratio <= TIMER_TARGET
+            rows.append(_row(f"{key} {what}", scale * r[k], unit, "bare rclpy timer, same time",
+                             scale * bare[k] if k in bare else None,
+                             f"ratio <= {TIMER_TARGET:g}" if judged else "", ok, ratio=ratio,
+                             spread=_spread(r, k, scale), ref_spread=_spread(bare, k, scale)))
+        for q in ("p50", "p99"):
+            k = f"latency.{q}_ms"
+            if k in r:
+                tgt = judged and q == "p99"
+                rows.append(_row(f"{key} latency {q}", r[k], "ms", target="< 1 ms" if tgt else "",
+                                 met=r[k] < 1.0 if tgt else None, spread=_spread(r, k)))
+    return rows
+
+
+#: Accuracy rows: (figure, compensated case, its uncompensated reference, bound).
+ACCURACY = (
+    ("realtime Example 1 norm_x_at_tp", "ex1_model_input", "ex1_none_input", 1e-8),
+    ("realtime Example 2 norm_x_at_tp", "ex2_model_composed", "ex2_none_composed", 1e-3),
+    ("realtime Example 1 norm_x_at_tp, sched_priority 50", "ex1_model_fifo50",
+     "ex1_none_fifo50", 1e-8),
+    ("realtime Example 2 norm_x_at_tp, sched_priority 50", "ex2_model_composed_fifo50",
+     "ex2_none_composed_fifo50", 1e-4),
+)
+
+
+def _median(case: dict, key: str):
+    fig = case.get("summary", {}).get(key)
+    return (None, None) if fig is None else (fig["median"], (fig["min"], fig["max"]))
+
+
 def realtime_rows(result: dict) -> list[dict]:
-    """Issue 12's rows: real-time accuracy with and without latency compensation, the
-    plant's timer against the bare timer, the loop latency against one period, the
-    one-process lockstep loop against the two-process ping-pong (only with a
-    ``bench_realtime.py`` run in ``result``).
+    """The real-time rows of bench_realtime.py (each the median over a case's episodes, the
+    uncompensated case as the reference, judged on its bound and on the reference) and the
+    one-process lockstep loop against the two-process ping-pong.
     """
     rt, loop = result.get("realtime"), result["loop"]
     if not rt:
         return []
     rows = []
-    for case, what, bound in (("ex1", "Example 1", 1e-8), ("ex2", "Example 2", 1e-4)):
-        on, off = rt.get(f"{case}_model_input"), rt.get(f"{case}_none_input")
-        if not on or "norm_x_at_tp" not in on:
+    for figure, on_name, off_name, bound in ACCURACY:
+        on, off = rt.get(on_name, {}), rt.get(off_name, {})
+        v, spread = _median(on, "norm_x_at_tp")
+        if v is None:
             continue
-        ref = off.get("norm_x_at_tp") if off else None
-        v = on["norm_x_at_tp"]
-        rows.append(_row(f"realtime {what} norm_x_at_tp", v, "", "latency.compensation: none",
-                         ref, f"<= {bound:g}", v <= bound))
-        rows.append(_row(f"realtime {what} matched samples", on["matched"], "samples",
-                         "without compensation", off["matched"] if off else None))
-        rows.append(_row(f"realtime {what} samples published", on["samples"], "samples",
-                         "without compensation", off["samples"] if off else None))
-    for case, what in (("ex1", "Example 1"), ("ex2", "Example 2")):
-        on, off = rt.get(f"{case}_model_fifo50"), rt.get(f"{case}_none_fifo50")
-        if on and "norm_x_at_tp" in on:
-            rows.append(_row(f"realtime {what} norm_x_at_tp, sched_priority 50",
-                             on["norm_x_at_tp"], "", "latency.compensation: none",
-                             off.get("norm_x_at_tp") if off else None))
-            rows.append(_row(f"realtime {what} matched samples, sched_priority 50",
-                             on["matched"], "samples", "without compensation",
-                             off["matched"] if off else None))
-    r, bare = loop.get("realtime_1000hz", {}), loop.get("bare_timer_1000hz", {})
-    if "jitter_p99_ms" in r and bare.get("jitter_p99_ms"):
-        ratio = r["jitter_p99_ms"] / bare["jitter_p99_ms"]
-        rows.append(_row("realtime_1000hz jitter p99 / bare timer", ratio, "x",
-                         target="ratio <= 1.2", met=ratio <= 1.2))
-    if "missed_fraction" in r and "missed_fraction" in bare:
-        ours, theirs = r["missed_fraction"], bare["missed_fraction"]
-        ratio = ours / theirs if theirs else (1.0 if ours == 0 else float("inf"))
-        rows.append(_row("realtime_1000hz missed periods / bare timer", ratio, "x",
-                         target="ratio <= 1.2", met=ratio <= 1.2))
-    if "latency.p99_ms" in r:
-        lat = r["latency.p99_ms"]
-        rows.append(_row("realtime_1000hz latency p99 vs one period", lat, "ms",
-                         target="< 1 ms", met=lat < 1.0))
+        ref, ref_spread = _median(off, "norm_x_at_tp")
+        met = v <= bound and (ref is None or v <= ref)
+        rows.append(_row(figure, v, "", "latency.compensation: none", ref,
+                         f"<= {bound:g}, <= reference", met, spread=spread,
+                         ref_spread=ref_spread))
+        what, _, suffix = figure.partition(" norm_x_at_tp")
+        for key, name in (("matched", "matched samples"), ("samples", "samples published")):
+            m, m_spread = _median(on, key)
+            if m is not None:
+                rows.append(_row(f"{what} {name}{suffix}", m, "samples",
+                                 "without compensation", _median(off, key)[0],
+                                 spread=m_spread))
+    lat, lat_spread = _median(rt.get("ex2_model_composed", {}), "latency.p99_ms")
+    if lat is not None:
+        rows.append(_row("realtime Example 2 composed latency p99", lat, "ms", target="< 1 ms",
+                         met=lat < 1.0, spread=lat_spread))
     comp = loop.get("lockstep_ex1_events_composed")
     if comp:
-        pp = loop["pingpong_events"]["round_trips_per_s"]
+        pp = comp.get("pingpong_events", loop["pingpong_events"])["round_trips_per_s"]
         v = comp["steps_per_s"]
+        paired = comp.get("ratio_to_pingpong_same_executor")
+        ratio = paired["median"] if isinstance(paired, dict) and paired.get("n") else v / pp
         rows.append(_row("composed lockstep Example 1", v, "steps/s", "ping-pong, events", pp,
-                         ">= 1.5", v / pp >= 1.5))
+                         ">= 1.5", ratio >= 1.5, ratio=ratio, spread=_spread(comp, "steps_per_s"),
+                         ref_spread=_spread(comp.get("pingpong_events", {}),
+                                            "round_trips_per_s")))
     return rows
 
 
@@ -200,10 +244,16 @@ def _fmt(v) -> str:
     return f"{v:.4g}"
 
 
+def _fmt_spread(lo_hi) -> str:
+    return "" if not lo_hi else f"{_fmt(lo_hi[0])}..{_fmt(lo_hi[1])}"
+
+
 def print_table(rows: list[dict]) -> None:
-    """One fixed-width table of the summary rows."""
-    head = ["figure", "value", "unit", "reference", "ref. value", "ratio", "target", "status"]
-    body = [[r["figure"], _fmt(r["value"]), r["unit"], r["reference"], _fmt(r["reference_value"]),
+    """One fixed-width table of the summary rows (a median with its min..max)."""
+    head = ["figure", "value", "min..max", "unit", "reference", "ref. value", "ref. min..max",
+            "ratio", "target", "status"]
+    body = [[r["figure"], _fmt(r["value"]), _fmt_spread(r.get("spread")), r["unit"],
+             r["reference"], _fmt(r["reference_value"]), _fmt_spread(r.get("reference_spread")),
              _fmt(r["ratio"]), r["target"], _fmt(r["met"])] for r in rows]
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     for line in [head, ["-" * w for w in widths], *body]:

@@ -40,7 +40,7 @@ def _law(ntv_us: float) -> dict:
 
 def _realtime(p99_ms: float, missed_fraction: float) -> dict:
     return {"jitter_p99_ms": p99_ms, "missed_fraction": missed_fraction,
-            "latency.p50_ms": 1.0, "latency.p99_ms": 1.5}
+            "latency.p50_ms": 0.5, "latency.p99_ms": 0.9}
 
 
 def _soak(slope: float) -> dict:
@@ -98,7 +98,7 @@ def _with(path: str, value) -> dict:
 def test_every_target_met_and_every_ratio_from_its_own_pair(run):
     rows = _rows(run, MET)
     targeted = {f: r for f, r in rows.items() if r["target"]}
-    assert len(targeted) == 16
+    assert len(targeted) == 17
     assert all(r["met"] is True for r in targeted.values()), targeted
     assert all(r["met"] is None for r in rows.values() if not r["target"])
     lock = rows["lockstep Example 1, events"]
@@ -112,8 +112,11 @@ def test_every_target_met_and_every_ratio_from_its_own_pair(run):
     n2 = rows["NTV law n=2 (interleaved)"]
     assert (n2["value"], n2["reference_value"], n2["ratio"]) == (1.0, 2.0, 0.55)
     assert rows["NTV law n=5"]["value"] == 5.0 and rows["NTV law n=5"]["ratio"] is None
-    assert rows["realtime_1000hz missed periods"]["value"] == pytest.approx(0.49, rel=1e-14)
-    assert rows["realtime_1000hz missed periods"]["reference_value"] == pytest.approx(0.4)
+    missed = rows["realtime_1000hz missed periods"]
+    assert missed["value"] == pytest.approx(0.49, rel=1e-14)
+    assert missed["reference_value"] == pytest.approx(0.4)
+    assert missed["ratio"] == pytest.approx(0.0049 / 0.004, rel=1e-14)   # the pair's
+    assert rows["realtime_500hz jitter p99"]["target"] == ""       # only 1 kHz is judged
 
 
 @pytest.mark.parametrize("path, value, figure", [
@@ -123,8 +126,9 @@ def test_every_target_met_and_every_ratio_from_its_own_pair(run):
     ("laws/laws/10/setup_ntv_cold/s", 1.0, "NTV set-up n=10"),
     ("laws/growth/ntv", 3.01, "growth of the NTV law in n"),
     ("loop/lockstep_ex1_events/steps_per_s", 2399.0, "lockstep Example 1, events"),
-    ("loop/realtime_1000hz/jitter_p99_ms", 0.3, "realtime_1000hz jitter p99"),
-    ("loop/realtime_1000hz/missed_fraction", 0.005, "realtime_1000hz missed periods"),
+    ("loop/realtime_1000hz/jitter_p99_ms", 0.301, "realtime_1000hz jitter p99"),  # > 1.5x
+    ("loop/realtime_1000hz/missed_fraction", 0.00601, "realtime_1000hz missed periods"),
+    ("loop/realtime_1000hz/latency.p99_ms", 1.0, "realtime_1000hz latency p99"),  # < 1 ms
     ("loop/recorder_1000hz_x2_topics/lost", 1, "recorder_1000hz_x2_topics lost"),
     ("loop/lockstep_ex2_events/rss_mb_plant", 90.1, "RSS plant after start-up"),
     ("loop/soak_120s/controller/slope_mb_per_10min", 5.0, "soak 120 s: controller RSS growth"),
@@ -140,7 +144,7 @@ def test_one_figure_across_its_target_is_missed_and_printed_so(path, value, figu
     row = [ln for ln in lines if ln.startswith(figure + " ")]
     assert len(row) == 1 and row[0].endswith("MISSED"), lines
     assert sum(ln.endswith("MISSED") for ln in lines) == 1
-    assert sum(ln.endswith(" met") for ln in lines) == 15
+    assert sum(ln.endswith(" met") for ln in lines) == 16
 
 
 def test_a_failing_benchmark_stops_run_with_its_status(tmp_path, run):
@@ -156,48 +160,75 @@ def test_a_failing_benchmark_stops_run_with_its_status(tmp_path, run):
     assert run._run(str(ok), quick=True) == {"figure": 1.5}
 
 
-def _episode(norm: float, matched: int) -> dict:
-    return {"norm_x_at_tp": norm, "matched": matched, "samples": 6501}
+def _case(norm: float, matched: int, latency_p99: float = 0.9) -> dict:
+    """bench_realtime.py's summary of a case: each figure's median, min and max."""
+    def fig(v):
+        return {"median": v, "min": 0.5 * v, "max": 2.0 * v, "n": 5}
+    return {"summary": {"norm_x_at_tp": fig(norm), "matched": fig(matched),
+                        "samples": fig(6501), "latency.p99_ms": fig(latency_p99)}}
 
 
-#: MET with issue 12's figures (bench_realtime.py, the composed loop), every target met.
-MET12 = copy.deepcopy(MET)
-MET12["realtime"] = {"ex1_model_input": _episode(1e-8, 6400),
-                     "ex1_none_input": _episode(1e-6, 6300),
-                     "ex2_model_input": _episode(1e-4, 6200),
-                     "ex2_none_input": _episode(1e-2, 6100)}
-MET12["loop"]["realtime_1000hz"] = _realtime(0.24, 0.0048) | {"latency.p99_ms": 0.99}
-MET12["loop"]["bare_timer_1000hz"] = _realtime(0.2, 0.004)
-MET12["loop"]["lockstep_ex1_events_composed"] = {"steps_per_s": 6000.0}
+#: MET with the real-time figures (bench_realtime.py, the composed loop), every target met.
+MET_RT = copy.deepcopy(MET)
+MET_RT["realtime"] = {"ex1_model_input": _case(1e-8, 6400), "ex1_none_input": _case(1e-6, 6300),
+                      "ex1_model_fifo50": _case(1e-9, 6450), "ex1_none_fifo50": _case(1e-9, 6440),
+                      "ex2_model_composed": _case(1e-3, 6200, 0.99),
+                      "ex2_none_composed": _case(2e-3, 6100),
+                      "ex2_model_composed_fifo50": _case(1e-4, 6500),
+                      "ex2_none_composed_fifo50": _case(1e-3, 6500)}
+MET_RT["loop"]["realtime_1000hz"] = _realtime(0.24, 0.0048) | {
+    "ratio_to_bare": {"jitter_p99_ms": {"median": 1.5, "min": 1.1, "max": 2.0, "n": 5},
+                      "missed_fraction": {"median": 1.2, "min": 0.9, "max": 1.6, "n": 5}},
+    "spread": {"jitter_p99_ms": [0.2, 0.3]}}
+MET_RT["loop"]["bare_timer_1000hz"] = _realtime(0.2, 0.004)
+MET_RT["loop"]["lockstep_ex1_events_composed"] = {
+    "steps_per_s": 6000.0, "pingpong_events": {"round_trips_per_s": 4100.0},
+    "ratio_to_pingpong_same_executor": {"median": 1.5, "min": 1.4, "max": 1.7, "n": 3}}
+
+ACCURACY_ROWS = {"realtime Example 1 norm_x_at_tp", "realtime Example 2 norm_x_at_tp",
+                 "realtime Example 1 norm_x_at_tp, sched_priority 50",
+                 "realtime Example 2 norm_x_at_tp, sched_priority 50"}
 
 
-def test_realtime_rows_of_issue12(run):
-    rows = _rows(run, MET12)
+def test_realtime_rows_medians_references_and_paired_ratios(run):
+    rows = _rows(run, MET_RT)
     new = {f: r for f, r in rows.items() if f not in _rows(run, MET)}
-    assert {f for f, r in new.items() if r["target"]} == {
-        "realtime Example 1 norm_x_at_tp", "realtime Example 2 norm_x_at_tp",
-        "realtime_1000hz jitter p99 / bare timer", "realtime_1000hz missed periods / bare timer",
-        "realtime_1000hz latency p99 vs one period", "composed lockstep Example 1"}
-    assert all(r["met"] is True for r in new.values() if r["target"]), new
+    assert {f for f, r in new.items() if r["target"]} == ACCURACY_ROWS | {
+        "realtime Example 2 composed latency p99", "composed lockstep Example 1"}
+    assert all(r["met"] is True for r in rows.values() if r["target"]), rows
     ex1 = rows["realtime Example 1 norm_x_at_tp"]
     assert (ex1["value"], ex1["reference_value"]) == (1e-8, 1e-6)
+    assert ex1["spread"] == (0.5e-8, 2e-8) and ex1["reference_spread"] == (0.5e-6, 2e-6)
     assert rows["realtime Example 2 matched samples"]["value"] == 6200
     assert rows["realtime Example 2 matched samples"]["reference_value"] == 6100
-    assert rows["realtime_1000hz jitter p99 / bare timer"]["value"] == pytest.approx(1.2)
-    assert rows["composed lockstep Example 1"]["ratio"] == pytest.approx(1.5)
+    assert rows["realtime Example 2 matched samples, sched_priority 50"]["value"] == 6500
+    # the timer rows are judged on the median of the paired ratios, not on the medians'
+    jit = rows["realtime_1000hz jitter p99"]
+    assert jit["ratio"] == 1.5 and jit["value"] == 0.24 and jit["spread"] == (0.2, 0.3)
+    assert rows["composed lockstep Example 1"]["ratio"] == 1.5
+    assert rows["composed lockstep Example 1"]["reference_value"] == 4100.0
 
 
 @pytest.mark.parametrize("path, value, figure", [
-    ("realtime/ex1_model_input/norm_x_at_tp", 1.01e-8, "realtime Example 1 norm_x_at_tp"),
-    ("realtime/ex2_model_input/norm_x_at_tp", 1.01e-4, "realtime Example 2 norm_x_at_tp"),
-    ("loop/realtime_1000hz/jitter_p99_ms", 0.2401, "realtime_1000hz jitter p99 / bare timer"),
-    ("loop/realtime_1000hz/missed_fraction", 0.00481,
-     "realtime_1000hz missed periods / bare timer"),
-    ("loop/realtime_1000hz/latency.p99_ms", 1.0, "realtime_1000hz latency p99 vs one period"),
-    ("loop/lockstep_ex1_events_composed/steps_per_s", 5999.0, "composed lockstep Example 1"),
+    ("realtime/ex1_model_input/summary/norm_x_at_tp/median", 1.01e-8,
+     "realtime Example 1 norm_x_at_tp"),
+    ("realtime/ex1_model_fifo50/summary/norm_x_at_tp/median", 1.01e-9,   # over its reference
+     "realtime Example 1 norm_x_at_tp, sched_priority 50"),
+    ("realtime/ex2_model_composed/summary/norm_x_at_tp/median", 1.01e-3,
+     "realtime Example 2 norm_x_at_tp"),
+    ("realtime/ex2_model_composed_fifo50/summary/norm_x_at_tp/median", 1.01e-4,
+     "realtime Example 2 norm_x_at_tp, sched_priority 50"),
+    ("realtime/ex2_model_composed/summary/latency.p99_ms/median", 1.0,
+     "realtime Example 2 composed latency p99"),
+    ("loop/realtime_1000hz/ratio_to_bare/jitter_p99_ms/median", 1.51,
+     "realtime_1000hz jitter p99"),
+    ("loop/realtime_1000hz/ratio_to_bare/missed_fraction/median", 1.51,
+     "realtime_1000hz missed periods"),
+    ("loop/lockstep_ex1_events_composed/ratio_to_pingpong_same_executor/median", 1.49,
+     "composed lockstep Example 1"),
 ])
-def test_issue12_figure_across_its_target_is_missed(path, value, figure, run):
-    result = copy.deepcopy(MET12)
+def test_realtime_figure_across_its_target_is_missed(path, value, figure, run):
+    result = copy.deepcopy(MET_RT)
     *keys, last = path.split("/")
     d = result
     for k in keys:
