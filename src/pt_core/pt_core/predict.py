@@ -49,14 +49,16 @@ MAX_PERIODS = 10
 COMPENSATION = ParamSpec(
     "latency.compensation", "string", "model",
     "Real time: none (evaluate the law on the input as it is) | model (predict the input "
-    "forward with the known model (system.a) and the controls already sent to the time the "
-    "control will be applied, and evaluate the law there). Lockstep ignores it.",
+    "forward with the known model (system.a), from the control the plant reports on "
+    "applied_control, to the time the control will be applied, and evaluate the law there; "
+    "see latency.settle). Lockstep ignores it.",
     choices=COMPENSATION_MODES)
 PERIODS = ParamSpec(
     "latency.periods", "int", 0,
     "Real time, latency.compensation: model: periods from an input's sample time to the "
-    "application of the control computed from it (0 = measured by the controller from the "
-    "arrival times of its inputs).", lo=0, hi=MAX_PERIODS)
+    "application of the control computed from it (0 = measured: from the plant's "
+    "applied_control reports, or without them from the arrival times of the inputs).",
+    lo=0, hi=MAX_PERIODS)
 SETTLE = ParamSpec(
     "latency.settle", "int", 20,
     "Real time, latency.compensation: model: the prediction horizon becomes a measured delay "

@@ -91,6 +91,7 @@ class PlantNode(ManagedNode):
         super().__init__("plant", "plant", build_plant)
         self.timing: Optional[TimerStats] = None
         self.latency = DurationHistogram()
+        self.work = DurationHistogram()   # real time: from a tick's wake-up to its end
         self.joint_io = None   # interface: joint (pt_plant_sim.joint_mode.JointInterface)
         # real time: the episode's state is shared by the clock's thread (ticks) and the
         # executor's (reset, parameters, diagnostics); the newest control comes through
@@ -109,11 +110,12 @@ class PlantNode(ManagedNode):
         qos = data_qos(self.params.deployment["qos.reliability"])
         self.pub_status = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
+        self.pub_applied = None
         if not self._setup_joint_interface(v):   # else joint_states and commands (below)
             self.pub_state = self.managed_publisher("state", field_labels("x", self.n), qos)
             self.pub_output = self.managed_publisher("output", ["t", "y"], qos)
-            self.pub_applied = (None if self.lockstep else
-                                self.managed_publisher("applied_control", ["t", "u"], qos))
+            if not self.lockstep:
+                self.pub_applied = self.managed_publisher("applied_control", ["t", "u"], qos)
             self.pub_clock = (self.managed("lifecycle_publisher",
                                            self.create_lifecycle_publisher(
                                                ClockMsg, "/clock", DATA_QOS))
@@ -153,6 +155,7 @@ class PlantNode(ManagedNode):
         self._timeout_from = time.monotonic()   # control timeouts count from the start
         self.stale = False
         self.timing.reset()
+        self.work.reset()
         self.latency.reset()
         self.sync.reset()
         self._sent: list = [(None, 0.0)] * SENT_RING   # (k, monotonic time of publishing k)
@@ -326,6 +329,7 @@ class PlantNode(ManagedNode):
             u = self._held_control(now)
             self._publish_sample(u, was_stale)
             self._advance(u)
+            self.work.add(time.monotonic() - now)
 
     # -- real time: simulated time keeps wall time --------------------------------------------
     def _keep_wall_time(self, now: float) -> bool:
@@ -401,7 +405,9 @@ class PlantNode(ManagedNode):
             now = [("t", self.t), ("k", self.k), ("done", self.done), ("u", self.u),
                    ("norm_x", float(np.linalg.norm(self.x)))]
             wall = [] if self.lockstep else self.sync.values()
-        return now + self.timing.values() + self._latency_values() + wall + \
+        work = [] if self.lockstep or not self.work.count else [
+            (f"timer.work_{k}", f"{v:.6g}") for k, v in self.work.summary_ms().items()]
+        return now + self.timing.values() + work + self._latency_values() + wall + \
             (self.joint_io.diagnostics() if self.joint_io else [])
 
     def _latency_values(self):
