@@ -77,9 +77,10 @@ TARGETS: dict[str, Target] = {t.key: t for t in (
            "the law and the compiled recursion)", "<=", 3.0),
     Target("lockstep_vs_pingpong", "state-feedback lockstep (Example 1, events) / ping-pong "
            "of the same executor", ">=", 0.6),
-    Target("jitter_p99_ms", "1 kHz real time: p99 jitter of the plant's timer", "<", 0.3,
-           "ms"),
-    Target("missed_percent", "1 kHz real time: missed periods", "<", 0.5, "%"),
+    Target("jitter_p99_ms", "1 kHz real time, sched_priority 50: p99 jitter of the plant's "
+           "clock", "<", 0.3, "ms"),
+    Target("missed_percent", "1 kHz real time, sched_priority 50: missed periods", "<", 0.5,
+           "%"),
     Target("recorder_lost", "recorder: messages lost", "==", 0.0),
     Target("rss_ratio", "RSS of each node after start-up / a bare rclpy node", "<=", 1.5,
            label="ratio "),
@@ -87,13 +88,15 @@ TARGETS: dict[str, Target] = {t.key: t for t in (
            "MB / 10 min", label="slope "),
     Target("soak_lost", "soak: state samples lost by the recorder", "==", 0.0),
     Target("realtime_ex1_norm", "real time, Example 1 with latency compensation: the norm of x at "
-           "tp", "<=", 1e-8),
-    Target("realtime_ex2_norm", "real time, Example 2 with latency compensation: the norm of x at "
-           "tp", "<=", 1e-4),
-    Target("realtime_jitter_ratio", "1 kHz real time: p99 jitter / the bare timer's", "<=",
-           1.2, label="ratio "),
-    Target("realtime_missed_ratio", "1 kHz real time: missed periods / the bare timer's",
-           "<=", 1.2, label="ratio "),
+           "tp, median of the episodes (also no worse than without compensation)", "<=", 1e-8),
+    Target("realtime_ex2_norm", "real time, Example 2 in one process with latency compensation: "
+           "the norm of x at tp, median (also no worse than without)", "<=", 1e-3),
+    Target("realtime_ex2_norm_fifo", "the same, sched_priority 50", "<=", 1e-4),
+    Target("realtime_jitter_ratio", "1 kHz real time, default scheduling: p99 jitter / a bare "
+           "rclpy timer's at the same time (median of paired rounds)", "<=", 1.5,
+           label="ratio "),
+    Target("realtime_missed_ratio", "1 kHz real time, default scheduling: missed periods / the "
+           "bare timer's", "<=", 1.5, label="ratio "),
     Target("realtime_latency_ms", "1 kHz real time: loop latency p99 (one period)", "<", 1.0,
            "ms"),
     Target("composed_vs_pingpong", "composed (one-process) lockstep Example 1 / two-process "

@@ -22,7 +22,9 @@ LABELS = ["t", "x1", "x2", "x3"]
 def test_bad_inputs_fall_back_without_prediction_and_are_counted(ros):
     params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "rt.yaml",
                             **{"/**": {"lockstep": False}},
-                            controller={"input_timeout": 0.0})
+                            # settle 1: every on-time sample is predicted (the probe plays a
+                            # plant without applied_control: the delay from the arrivals)
+                            controller={"input_timeout": 0.0, "latency.settle": 1})
     control = ros.collect("control")
     diag = ros.collect("/diagnostics", DiagnosticArray)
     ros.start("pt_controller", "controller_node", params)
@@ -37,7 +39,7 @@ def test_bad_inputs_fall_back_without_prediction_and_are_counted(ros):
         spin_for(ros, 0.0)
 
     for k in range(20):                       # on time: predicted
-        send(k * 1e-3)
+        send(k * 1e-3, pause=0.05 if k == 19 else 0.001)   # 19: taken before its duplicate
     # in real time an input keeps only the newest sample: the bad ones get time to be taken
     send(19e-3, pause=0.05)                   # duplicate
     send(10e-3, pause=0.05)                   # out of order: dropped before the law

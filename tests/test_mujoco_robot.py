@@ -18,6 +18,9 @@ Measured |e| are printed (``pytest -s``) and written beside each bound.
 
 from __future__ import annotations
 
+import os
+import signal
+
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
@@ -123,8 +126,11 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     """``reference.setpoint`` of /joint2/controller changed during a lockstep episode (the
     parameter service, as ``ros2 param set``): joint2 goes to the new target in tp from the
     change, joint1 stays at its own, up to what joint2's new motion after joint1's tp
-    disturbs (the computed torque is held over each period; measured |e| at t = 3 s:
-    joint1 6.1e-8, joint2 6.9e-10, the change at t = 0.505 s).
+    disturbs (the computed torque is held over each period), which grows with the time of
+    the change (measured |e| at t = 3 s: joint1 6.1e-8, joint2 6.9e-10 with the change at
+    t = 0.505 s; joint1 4.0e-7, joint2 6.6e-10 at 0.515 s, a CI-like load).  The simulator
+    is held (SIGSTOP) while the parameter service answers, so the change comes at the first
+    samples after 0.5 s however long the call takes.
     """
     params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: {"autostart": False}})
     states = {j: ros.collect(f"{j}/state") for j in ("joint1", "joint2")}
@@ -132,21 +138,27 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     start_robot(ros, params)
     ros.wait_matched([b.sub for b in states.values()] + [status.sub])
     ros.client(SetParameters, "/joint2/controller/set_parameters")   # ready before the run
+    sim = ros.procs[-1]
     ros.call_trigger(f"/{SIM}/reset")
     ros.spin_until(lambda: len(states["joint2"]) and states["joint2"][-1].data[0] >= 0.5,
                    60.0, "t = 0.5 s")
     req = SetParameters.Request(parameters=[Parameter(
         name="reference.setpoint",
         value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.3))])
-    assert ros.call(SetParameters, "/joint2/controller/set_parameters", req).results[0].successful
+    os.kill(sim.pid, signal.SIGSTOP)
+    try:
+        res = ros.call(SetParameters, "/joint2/controller/set_parameters", req)
+    finally:
+        os.kill(sim.pid, signal.SIGCONT)
+    assert res.results[0].successful
     changed_at = states["joint2"][-1].data[0]
     ros.spin_until(lambda: len(status) and status[-1].data[2] == 1.0, 90.0, "the episode")
     ros.spin_until(lambda: states["joint2"][-1].data[0] == 3.0, 20.0, "the last sample")
     q1 = samples_by_time(states["joint1"])[1][-1, 0]
     q2 = samples_by_time(states["joint2"])[1][-1, 0]
     print(f"\nsetpoint of joint2 0.3 from t ~ {changed_at}: q = {q1}, {q2}")
-    assert changed_at < 0.9                                   # the new segment ends before 3 s
-    assert abs(q1 - 0.8) < 2e-7 and abs(q2 - 0.3) < 5e-9
+    assert changed_at < 0.6
+    assert abs(q1 - 0.8) < 2e-6 and abs(q2 - 0.3) < 5e-9
 
 
 # -- real time (200 Hz, wall clock): converged and limited; the accuracy is a benchmark's -------
