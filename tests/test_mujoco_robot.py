@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -44,7 +45,14 @@ def state_topics(robot) -> list[str]:
 
 
 def run_episode(ros, params, timeout=120.0):
-    """One episode: ``(robot, {chain: (t, x)}, joint_states, commands, sim status)``."""
+    """One episode: ``(robot, {chain: (t, x)}, joint_states, commands, sim status)``.
+
+    The bridge's t = 0 is the first joint sample it takes.  In lockstep that is the
+    simulator's first (it waits), so the last state has the simulator's last t; in real time
+    the bridge keeps the newest joint samples only and, slow to start on a loaded machine,
+    may begin a few samples later (seen in CI), so the episode's end is when no state comes
+    for a second after the simulator's last sample.
+    """
     robot = load_robot_file(str(params))
     states = {t: ros.collect(t) for t in state_topics(robot)}
     js = ros.collect("joint_states", JointState)
@@ -55,9 +63,18 @@ def run_episode(ros, params, timeout=120.0):
     ros.call_trigger(f"/{SIM}/reset")
     ros.spin_until(lambda: len(status) and status[-1].data[2] == 1.0, timeout,
                    "the episode to end")
-    last_t = status[-1].data[0]
-    ros.spin_until(lambda: all(len(b) and b[-1].data[0] == last_t for b in states.values()),
-                   20.0, "the last sample through the bridge")
+    if robot["sim"]["lockstep"]:
+        last_t = status[-1].data[0]
+        ros.spin_until(lambda: all(len(b) and b[-1].data[0] == last_t for b in states.values()),
+                       20.0, "the last sample through the bridge")
+    else:
+        seen = [sum(map(len, states.values())), time.monotonic()]
+
+        def quiet() -> bool:
+            if sum(map(len, states.values())) != seen[0]:
+                seen[:] = [sum(map(len, states.values())), time.monotonic()]
+            return time.monotonic() - seen[1] > 1.0
+        ros.spin_until(quiet, 20.0, "the last samples through the bridge")
     return robot, {k: samples_by_time(b) for k, b in states.items()}, js, commands, status
 
 
@@ -124,19 +141,23 @@ def test_lockstep_arm_without_a_model_never_commands_beyond_the_limits(ros):
 
 def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     """``reference.setpoint`` of /joint2/controller changed during a lockstep episode (the
-    parameter service, as ``ros2 param set``): joint2 goes to the new target in tp from the
-    change, joint1 stays at its own, up to what joint2's new motion after joint1's tp
-    disturbs (the computed torque is held over each period), which grows with the time of
-    the change (measured |e| at t = 3 s: joint1 6.1e-8, joint2 6.9e-10 with the change at
-    t = 0.505 s; joint1 4.0e-7, joint2 6.6e-10 at 0.515 s, a CI-like load).  The simulator
-    is held (SIGSTOP) while the parameter service answers, so the change comes at the first
-    samples after 0.5 s however long the call takes.
+    parameter service, as ``ros2 param set``): every sample and command equal to
+    ``run_lockstep`` with the change at the sample the controller first answered with it
+    (bit for bit); joint2 goes to the new target in tp from the change, joint1 stays at its
+    own up to what joint2's new motion after joint1's tp disturbs through the held computed
+    torque, which grows with the time of the change (measured |e| at t = 3 s, joint1 /
+    joint2: 6.1e-8 / 6.9e-10 with the change at 0.505 s, 4.0e-7 / 6.6e-10 at 0.515 s,
+    6.3e-6 at a later change under load 9).  The simulator is held (SIGSTOP) while the
+    parameter service answers, so the change comes soon after 0.5 s however long the call
+    takes.
     """
     params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: {"autostart": False}})
+    robot = load_robot_file(str(params))
     states = {j: ros.collect(f"{j}/state") for j in ("joint1", "joint2")}
     status = ros.collect(f"/{SIM}/status")
+    commands = ros.collect(f"{robot['bridge']['controller_name']}/commands")
     start_robot(ros, params)
-    ros.wait_matched([b.sub for b in states.values()] + [status.sub])
+    ros.wait_matched([b.sub for b in states.values()] + [status.sub, commands.sub])
     ros.client(SetParameters, "/joint2/controller/set_parameters")   # ready before the run
     sim = ros.procs[-1]
     ros.call_trigger(f"/{SIM}/reset")
@@ -151,14 +172,30 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     finally:
         os.kill(sim.pid, signal.SIGCONT)
     assert res.results[0].successful
-    changed_at = states["joint2"][-1].data[0]
     ros.spin_until(lambda: len(status) and status[-1].data[2] == 1.0, 90.0, "the episode")
-    ros.spin_until(lambda: states["joint2"][-1].data[0] == 3.0, 20.0, "the last sample")
-    q1 = samples_by_time(states["joint1"])[1][-1, 0]
-    q2 = samples_by_time(states["joint2"])[1][-1, 0]
-    print(f"\nsetpoint of joint2 0.3 from t ~ {changed_at}: q = {q1}, {q2}")
-    assert changed_at < 0.6
-    assert abs(q1 - 0.8) < 2e-6 and abs(q2 - 0.3) < 5e-9
+    ros.spin_until(lambda: all(b[-1].data[0] == 3.0 for b in states.values()), 20.0,
+                   "the last sample")
+    ros.spin_until(lambda: len(commands) >= 601, 20.0, "the last command")
+    cmd = _commands(commands)
+    # the sample of the change: the first command unlike the run without it (or the one
+    # before, if the new segment's first control happens to equal the old one's)
+    base = run_lockstep(robot)
+    k0 = int(np.nonzero(np.any(cmd != base.command, axis=1))[0][0])
+    runs = {k: run_lockstep(robot, changes={k: {"joint2": {"reference.setpoint": 0.3}}})
+            for k in (k0, k0 - 1)}
+    k, ref = next(((k, r) for k, r in runs.items() if np.array_equal(r.command, cmd)),
+                  (None, None))
+    assert ref is not None, f"no offline run with the change at sample {k0} or {k0 - 1} " \
+                            "gives the commands of the DDS run"
+    for name in ref.chains:
+        t, x = samples_by_time(states[name])
+        j = ref.names.index(name)
+        np.testing.assert_array_equal(t, ref.t)
+        np.testing.assert_array_equal(x, np.column_stack([ref.q[:, j], ref.qd[:, j]]))
+    q1, q2 = ref.q[-1, ref.names.index("joint1")], ref.q[-1, ref.names.index("joint2")]
+    print(f"\nsetpoint of joint2 0.3 from t = {ref.t[k]}: q(3 s) = {q1}, {q2}")
+    assert ref.t[k] < 0.6
+    assert abs(q1 - 0.8) < 5e-5 and abs(q2 - 0.3) < 5e-9
 
 
 # -- real time (200 Hz, wall clock): converged and limited; the accuracy is a benchmark's -------

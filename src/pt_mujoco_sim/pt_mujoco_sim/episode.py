@@ -19,6 +19,8 @@ from typing import Any, Mapping, Optional
 import numpy as np
 
 from pt_core.config import build_controller
+from pt_core.nodes import resolve_params
+from pt_core.reference import continue_controller
 from pt_core.robot import build_bridge
 
 from .dynamics import InverseDynamics, bridge_limits
@@ -78,10 +80,15 @@ class Episode:
                 for i, name in enumerate(self.chains)}
 
 
-def run_lockstep(robot: Mapping[str, Any], steps: Optional[int] = None) -> Episode:
+def run_lockstep(robot: Mapping[str, Any], steps: Optional[int] = None,
+                 changes: Optional[Mapping[int, Mapping[str, Mapping[str, Any]]]] = None
+                 ) -> Episode:
     """One lockstep episode of a loaded robot file (``load_robot_file``'s dict).
 
     ``steps``: samples after the first (default: the simulator's ``duration``).
+    ``changes``: ``{k: {joint: {name: value}}}``, parameter changes of a joint's controller
+    that act from sample k on (a parameter set answered before the controller computes
+    sample k, as ``ros2 param set`` on ``/<joint>/controller``).
     """
     sim, bridge = robot["sim"], robot["bridge"]
     rate = sim["rate_hz"]
@@ -89,14 +96,21 @@ def run_lockstep(robot: Mapping[str, Any], steps: Optional[int] = None) -> Episo
         if bridge["dynamics.model"] else None
     chains, _ = build_bridge(bridge)
     limits = bridge_limits(bridge, dyn)
-    laws = [build_controller(robot["controllers"][name if not chains.single else ""])
-            for name in chains.names]
+    params = [dict(robot["controllers"][name if not chains.single else ""])
+              for name in chains.names]
+    laws = [build_controller(p) for p in params]
+    changes = dict(changes or {})
     arm = Robot(sim["model"], sim["joints"], rate, sim["substeps"])
     arm.reset(sim["q0"], sim["qd0"])
     steps = int(round(sim["duration"] * rate)) if steps is None else steps
     cols = {"t": [], "q": [], "qd": [], "u": [], "r": [], "command": []}
     for k in range(steps + 1):
         t = stamp_offset_ns(k, rate) / 1e9
+        for joint, values in changes.get(k, {}).items():
+            i = chains.names.index(joint)
+            new = resolve_params("controller", {**params[i], **values})
+            laws[i] = continue_controller(laws[i], build_controller(new), params[i], new)
+            params[i] = new
         q, qd = arm.positions(), arm.velocities()
         u, r = [], []
         for law, name in zip(laws, chains.names):

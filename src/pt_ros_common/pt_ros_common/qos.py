@@ -14,8 +14,11 @@ DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
-#: ~/status and /diagnostics.
-STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+#: ~/status and /diagnostics: as deep as the data topics, since a node's ~/status has a
+#: sample per loop sample (the plant's is its record of the control it applied) and a
+#: reader that stalls for more than 1000 of them (1 s at 1 kHz; a test probe under load
+#: did) would otherwise lose some.
+STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DATA_QOS.depth,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 
