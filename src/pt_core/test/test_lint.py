@@ -1,13 +1,9 @@
 """The ament_python template's lint test: this package against the project's ruff.toml."""
 
-import subprocess
-import sys
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1]
+from pt_core.testing import check_lint
 
 
 def test_ruff_finds_nothing():
-    res = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", str(PACKAGE)],
-                         capture_output=True, text=True)
-    assert res.returncode == 0, res.stdout + res.stderr
+    check_lint(Path(__file__).resolve().parents[1])
