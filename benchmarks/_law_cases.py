@@ -6,17 +6,10 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from typing import Tuple
 
-try:  # the documented invocation sets PYTHONPATH=src/pt_core; be forgiving otherwise
-    import pt_core  # noqa: F401
-except ImportError:  # pragma: no cover - convenience only
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                                    "src", "pt_core"))
-
-from pt_core.ntv import NTVStateFeedback  # noqa: E402
-from pt_core.smc import PTSlidingMode  # noqa: E402
+from pt_core.ntv import NTVStateFeedback
+from pt_core.smc import PTSlidingMode
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXAMPLE1 = os.path.join(REPO, "src", "pt_bringup", "config", "example1_ntv.yaml")

@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-import os
-import sys
-
 import pytest
 
-sys.path.insert(0, os.path.dirname(__file__))
-
-from ros_harness import RosTestEnv  # noqa: E402
+from ros_harness import RosTestEnv
 
 
 @pytest.fixture

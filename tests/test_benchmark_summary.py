@@ -25,11 +25,7 @@ def run():
     hypothesis draws examples from the constants of the local modules already imported,
     so importing run.py while collecting changes the examples of test_fuzz.py.
     """
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import run as module
-    finally:
-        sys.path.pop(0)
+    import run as module
     return module
 
 

@@ -11,18 +11,14 @@ it (the embedded copy of the metadata says ``ros_distro: rosbags``, channels car
 from __future__ import annotations
 
 import sqlite3
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-SRC = Path(__file__).resolve().parents[2]
-sys.path[:0] = [str(SRC / "pt_bag")]
-
-from pt_bag.bag_io import CLOCK, FLOAT64_MULTI_ARRAY, jazzy_typestore, read_array  # noqa: E402
-from pt_bag.bag_writer import BagWriter, make_qos  # noqa: E402
+from pt_bag.bag_io import CLOCK, FLOAT64_MULTI_ARRAY, jazzy_typestore, read_array
+from pt_bag.bag_writer import BagWriter, make_qos
 
 #: The type hashes of the live Jazzy topics (``get_publishers_info_by_topic`` of an rclpy
 #: 7.1.6 publisher of each type); the recorder test compares against the live hash too.

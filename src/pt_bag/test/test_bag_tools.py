@@ -24,21 +24,20 @@ import numpy as np
 import pytest
 from ruamel.yaml import YAML
 
-HERE = Path(__file__).resolve().parent
-SRC = HERE.parent.parent
-PUBLISHER = HERE / "_publisher.py"
-SUBSCRIBER = HERE / "_subscriber.py"
-sys.path[:0] = [str(SRC / "pt_bag"), str(SRC / "pt_ros_common"), str(SRC / "pt_core")]
-
-from pt_bag import bag_io, bag_writer  # noqa: E402
-from pt_bag.bag_io import (  # noqa: E402
+from pt_bag import bag_io, bag_writer
+from pt_bag.bag_io import (
     CLOCK,
     DIAGNOSTIC_ARRAY,
     FLOAT64_MULTI_ARRAY,
     read_array,
     read_metadata,
 )
-from pt_bag.bag_writer import BagWriter, make_qos  # noqa: E402
+from pt_bag.bag_writer import BagWriter, make_qos
+
+HERE = Path(__file__).resolve().parent
+SRC = HERE.parent.parent
+PUBLISHER = HERE / "_publisher.py"
+SUBSCRIBER = HERE / "_subscriber.py"
 
 QOS_KEYS = {
     "history", "depth", "reliability", "durability", "deadline", "lifespan",
@@ -58,10 +57,6 @@ def ros_env(tmp_path: Path):
     env["ROS_DOMAIN_ID"] = str(reservation.domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_HOME"] = str(tmp_path / "ros_home")
-    env["PYTHONPATH"] = os.pathsep.join(
-        [str(SRC / "pt_core"), str(SRC / "pt_ros_common"), str(SRC / "pt_bag")]
-        + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
-    )
     env["PYTHONUNBUFFERED"] = "1"
     yield env
     reservation.release()

@@ -10,21 +10,15 @@ ROS graph: the publisher profiles are real ``rclpy.qos.QoSProfile`` objects, as
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 import rclpy
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
-SRC = Path(__file__).resolve().parents[2]
-sys.path[:0] = [str(SRC / "pt_bag")]
-
-from pt_bag.record_node import QUEUE_DEPTH, RecordNode, adapt_request_qos  # noqa: E402
-from pt_ros_common.domain import reserve_domain  # noqa: E402
-from pt_ros_common.qos import STATUS_QOS, data_qos  # noqa: E402
+from pt_bag.record_node import QUEUE_DEPTH, RecordNode, adapt_request_qos
+from pt_ros_common.domain import reserve_domain
+from pt_ros_common.qos import STATUS_QOS, data_qos
 
 R, B = ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT
 TL, V = DurabilityPolicy.TRANSIENT_LOCAL, DurabilityPolicy.VOLATILE

@@ -3,13 +3,8 @@
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[2]
-sys.path[:0] = [str(SRC / "pt_bringup")]
-
-from pt_bringup.demo import reference_failure  # noqa: E402
+from pt_bringup.demo import reference_failure
 
 OK = {"samples_recorded_vs_pt_core": "10001/10001", "max_rel_diff_u_vs_pt_core": 0.0}
 
