@@ -3,7 +3,9 @@
 Used by ``bench_loop.py`` and ``bench_soak.py`` (neither imports the other's module
 for these).  Every :class:`World` and every :func:`own_domain_env` reserves its
 ``ROS_DOMAIN_ID`` with :func:`pt_ros_common.domain.reserve_domain`, so that benchmark
-runs, tests and demos running at the same time never share a domain.
+runs, tests and demos running at the same time never share a domain.  The executables
+and the parameter files derived from the shipped ones come from
+:mod:`pt_ros_common.testing`, as in the tests.
 """
 
 from __future__ import annotations
@@ -15,16 +17,8 @@ import subprocess
 import time
 from pathlib import Path
 
-import yaml
-
 ROOT = Path(__file__).resolve().parents[1]
-INSTALL = ROOT / "ros2_ws" / "install"
 CONFIG = ROOT / "src" / "pt_bringup" / "config"
-
-
-def exe(pkg: str, name: str) -> str:
-    """Path of the executable ``name`` of package ``pkg`` in the colcon install tree."""
-    return str(INSTALL / pkg / "lib" / pkg / name)
 
 
 class World:
@@ -102,32 +96,6 @@ def own_domain_env() -> tuple[object, dict]:
     res = reserve_domain()
     return res, dict(os.environ, ROS_DOMAIN_ID=str(res.domain),
                      ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-
-
-def write_params(base: str, tmp: Path, name: str, common: dict, plant: dict) -> Path:
-    """A copy ``tmp/name`` of the shipped parameter file ``base`` with changes.
-
-    Parameters
-    ----------
-    base : str
-        File name in ``src/pt_bringup/config``.
-    tmp : pathlib.Path
-        Directory of the copy.
-    name : str
-        File name of the copy.
-    common, plant : dict
-        Parameters set in the ``/**`` and ``plant`` sections.
-
-    Returns
-    -------
-    pathlib.Path
-    """
-    doc = yaml.safe_load((CONFIG / base).read_text())
-    doc["/**"]["ros__parameters"].update(common)
-    doc["/**/plant"]["ros__parameters"].update(plant)   # the shipped files: any namespace
-    out = tmp / name
-    out.write_text(yaml.safe_dump(doc))
-    return out
 
 
 def cpu_s(pid: int) -> float:

@@ -35,8 +35,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from _ros_world import (ROOT, World, cpu_s, exe, lockstep_rate, own_domain_env,
-                        plant_diagnostics, report, rss_mb, write_params)
+from pt_ros_common.testing import derived_params, executable
+
+from _ros_world import (CONFIG, ROOT, World, cpu_s, lockstep_rate, own_domain_env,
+                        plant_diagnostics, report, rss_mb)
 from bench_soak import soak
 
 
@@ -65,18 +67,20 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = write_params(example, tmp, "p.yaml",
-                             {"executor": executor, "qos.reliability": reliability},
-                             {"duration": 1e6, "autostart": False})
+            common = {"executor": executor, "qos.reliability": reliability}
+            params = derived_params(CONFIG / example, tmp / "p.yaml", **{"/**": common},
+                                    plant={"duration": 1e6, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
             if composed:
-                nodes = {"composed": w.start([exe("pt_bringup", "pt_composed"), *ros], "all")}
+                nodes = {"composed": w.start([executable("pt_bringup", "pt_composed"), *ros],
+                                             "all")}
             else:
-                nodes = {"controller": w.start([exe("pt_controller", "controller_node"), *ros],
-                                               "c")}
+                nodes = {"controller": w.start(
+                    [executable("pt_controller", "controller_node"), *ros], "c")}
                 if observer:
-                    nodes["observer"] = w.start([exe("pt_observer", "observer_node"), *ros], "o")
-                nodes["plant"] = w.start([exe("pt_plant_sim", "plant_node"), *ros], "p")
+                    nodes["observer"] = w.start(
+                        [executable("pt_observer", "observer_node"), *ros], "o")
+                nodes["plant"] = w.start([executable("pt_plant_sim", "plant_node"), *ros], "p")
             diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
             w.spin_for(30.0, cli.service_is_ready)
@@ -103,12 +107,13 @@ def realtime(rate: float, seconds: float, priority: int = 0) -> tuple[dict, dict
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = write_params("example1_ntv.yaml", tmp, "p.yaml",
-                             {"lockstep": False, "rate_hz": rate, "sched_priority": priority},
-                             {"duration": 0.0, "autostart": False})
+            common = {"lockstep": False, "rate_hz": rate, "sched_priority": priority}
+            params = derived_params(CONFIG / "example1_ntv.yaml", tmp / "p.yaml",
+                                    **{"/**": common}, plant={"duration": 0.0, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
-            nodes = {"controller": w.start([exe("pt_controller", "controller_node"), *ros], "c"),
-                     "plant": w.start([exe("pt_plant_sim", "plant_node"), *ros], "p")}
+            nodes = {"controller": w.start(
+                         [executable("pt_controller", "controller_node"), *ros], "c"),
+                     "plant": w.start([executable("pt_plant_sim", "plant_node"), *ros], "p")}
             diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
             w.spin_for(30.0, cli.service_is_ready)
@@ -139,7 +144,7 @@ def recorder(rate: float, seconds: float) -> dict:
         w = World(tmp)
         try:
             bag = tmp / "bag"
-            rec = w.start([exe("pt_bag", "record_node"), "--out", str(bag),
+            rec = w.start([executable("pt_bag", "record_node"), "--out", str(bag),
                            "--topics", "state", "control"], "rec")
             rss0 = None
             time.sleep(1.0)
@@ -152,7 +157,6 @@ def recorder(rate: float, seconds: float) -> dict:
             time.sleep(1.0)
             os.killpg(rec.pid, signal.SIGINT)
             rec.wait(30)
-            sys.path.insert(0, str(ROOT / "src" / "pt_bag"))
             from pt_bag.bag_io import bag_topics
             got = {k.lstrip("/"): v[1] for k, v in bag_topics(bag).items()}
             sent = json.loads(pub.stdout.strip().splitlines()[-1]).get("sent", {})

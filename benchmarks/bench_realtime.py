@@ -33,9 +33,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from _ros_world import CONFIG, ROOT, World, exe, plant_diagnostics, report
+from pt_ros_common.testing import derived_params, executable
+
+from _ros_world import CONFIG, World, plant_diagnostics, report
 
 EXAMPLES = {"ex1": ("example1_ntv.yaml", False), "ex2": ("example2_output_feedback.yaml", True)}
 TP = 6.0
@@ -76,13 +77,8 @@ FIGURES = ("norm_x_at_tp", "matched", "samples", "latency.p50_ms", "latency.p99_
 
 
 def _params(base: str, tmp: Path, controller: dict, common: dict) -> Path:
-    doc = yaml.safe_load((CONFIG / base).read_text())
-    doc["/**"]["ros__parameters"].update({"lockstep": False, **common})
-    doc["/**/plant"]["ros__parameters"].update({"duration": DURATION, "autostart": False})
-    doc["/**/controller"]["ros__parameters"].update(controller)
-    out = tmp / "p.yaml"
-    out.write_text(yaml.safe_dump(doc))
-    return out
+    return derived_params(CONFIG / base, tmp / "p.yaml", **{"/**": {"lockstep": False, **common}},
+                          plant={"duration": DURATION, "autostart": False}, controller=controller)
 
 
 class Case:
@@ -102,16 +98,16 @@ class Case:
         params = _params(base, tmp, controller, common)
         ros = ["--ros-args", "--params-file", str(params)]
         if composed:
-            w.start([exe("pt_bringup", "pt_composed"), *ros], "composed")
+            w.start([executable("pt_bringup", "pt_composed"), *ros], "composed")
         else:
-            w.start([exe("pt_controller", "controller_node"), *ros], "c")
+            w.start([executable("pt_controller", "controller_node"), *ros], "c")
             if observer:
-                w.start([exe("pt_observer", "observer_node"), *ros], "o")
-            w.start([exe("pt_plant_sim", "plant_node"), *ros], "p")
+                w.start([executable("pt_observer", "observer_node"), *ros], "o")
+            w.start([executable("pt_plant_sim", "plant_node"), *ros], "p")
         # with SCHED_FIFO nodes the recorder gets it too (chrt), or it starves and loses
         # the episode's end: a measurement artefact, not the loop's
         rt_prefix = ["chrt", "-f", str(max(prio - 1, 1))] if prio else []
-        self.rec = w.start([*rt_prefix, exe("pt_bag", "record_node"), "--out", str(self.bag),
+        self.rec = w.start([*rt_prefix, executable("pt_bag", "record_node"), "--out", str(self.bag),
                             "--topics", "state", "control"], "rec")
         self.status: list = []
         w.node.create_subscription(Float64MultiArray, "/plant/status",
@@ -159,7 +155,6 @@ class Case:
             self.rec.wait(60)
         finally:
             w.close()
-        sys.path.insert(0, str(ROOT / "src" / "pt_bag"))
         from pt_bag.bag_io import read_array
         states = _split_episodes(read_array(self.bag, "state").data)
         controls = _split_episodes(read_array(self.bag, "control").data)

@@ -20,27 +20,24 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
+from pt_ros_common.testing import derived_params, executable
 
-from _ros_world import CONFIG, World, exe, lockstep_rate, plant_diagnostics, report
+from _ros_world import CONFIG, World, lockstep_rate, plant_diagnostics, report
 from bench_loop import lockstep
 
 
 def _arm_file(tmp: Path, **sim) -> Path:
-    doc = yaml.safe_load((CONFIG / "robot_arm_mujoco.yaml").read_text())
-    doc["/**"]["ros__parameters"]["executor"] = "events"
-    doc["/**/mujoco_sim"]["ros__parameters"].update(autostart=False, **sim)
-    params = tmp / "arm.yaml"
-    params.write_text(yaml.safe_dump(doc))
-    return params
+    return derived_params(CONFIG / "robot_arm_mujoco.yaml", tmp / "arm.yaml",
+                          **{"/**": {"executor": "events"}},
+                          mujoco_sim={"autostart": False, **sim})
 
 
 def _start_arm(w: World, params: Path) -> dict:
     ros = ["--ros-args", "--params-file", str(params)]
-    nodes = {f"controller_{j}": w.start([exe("pt_controller", "controller_node"), *ros,
+    nodes = {f"controller_{j}": w.start([executable("pt_controller", "controller_node"), *ros,
                                          "-r", f"__ns:=/{j}"], j) for j in ("joint1", "joint2")}
-    nodes["bridge"] = w.start([exe("pt_ros2_control_bridge", "bridge_node"), *ros], "b")
-    nodes["sim"] = w.start([exe("pt_mujoco_sim", "mujoco_sim_node"), *ros], "s")
+    nodes["bridge"] = w.start([executable("pt_ros2_control_bridge", "bridge_node"), *ros], "b")
+    nodes["sim"] = w.start([executable("pt_mujoco_sim", "mujoco_sim_node"), *ros], "s")
     return nodes
 
 
@@ -64,12 +61,10 @@ def realtime_arm(rate_hz: float = 200.0) -> dict:
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = _arm_file(tmp)
-            doc = yaml.safe_load(params.read_text())
-            doc["/**"]["ros__parameters"].update(lockstep=False, rate_hz=rate_hz)
             # mu frozen 0.3 s before tp in real time (robot_joint_effort.yaml's reason)
-            doc["/**/controller"]["ros__parameters"]["guard.freeze_before"] = 0.3
-            params.write_text(yaml.safe_dump(doc))
+            params = derived_params(_arm_file(tmp), tmp / "arm.yaml",
+                                    **{"/**": {"lockstep": False, "rate_hz": rate_hz},
+                                       "/**/controller": {"guard.freeze_before": 0.3}})
             got = {j: [] for j in ("joint1", "joint2")}
             for j, box in got.items():
                 w.node.create_subscription(Float64MultiArray, f"/{j}/state", box.append,

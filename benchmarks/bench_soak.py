@@ -28,7 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from _ros_world import ROOT, World, exe, plant_diagnostics, report, rss_mb, write_params
+from pt_ros_common.testing import derived_params, executable
+
+from _ros_world import CONFIG, World, plant_diagnostics, report, rss_mb
 
 WARMUP_S = 20.0
 BARE_NODE = ("import rclpy, time; rclpy.init(); n = rclpy.create_node('bare'); "
@@ -41,13 +43,14 @@ def soak(seconds: float, rate: float = 1000.0, every: float = 5.0) -> dict:
         tmp = Path(d)
         w = World(tmp)
         try:
-            params = write_params("example1_ntv.yaml", tmp, "p.yaml",
-                             {"lockstep": False, "rate_hz": rate},
-                             {"duration": 0.0, "autostart": False})
+            params = derived_params(CONFIG / "example1_ntv.yaml", tmp / "p.yaml",
+                                    **{"/**": {"lockstep": False, "rate_hz": rate}},
+                                    plant={"duration": 0.0, "autostart": False})
             ros = ["--ros-args", "--params-file", str(params)]
-            procs = {"controller": w.start([exe("pt_controller", "controller_node"), *ros], "c"),
-                     "plant": w.start([exe("pt_plant_sim", "plant_node"), *ros], "p"),
-                     "recorder": w.start([exe("pt_bag", "record_node"), "--out",
+            procs = {"controller": w.start(
+                         [executable("pt_controller", "controller_node"), *ros], "c"),
+                     "plant": w.start([executable("pt_plant_sim", "plant_node"), *ros], "p"),
+                     "recorder": w.start([executable("pt_bag", "record_node"), "--out",
                                           str(tmp / "bag"), "--topics", "state", "control"],
                                          "rec"),
                      "bare": w.start([sys.executable, "-c", BARE_NODE], "bare")}
@@ -71,7 +74,6 @@ def soak(seconds: float, rate: float = 1000.0, every: float = 5.0) -> dict:
                 procs[n].wait(30)
             os.killpg(procs["recorder"].pid, signal.SIGINT)
             procs["recorder"].wait(120)
-            sys.path.insert(0, str(ROOT / "src" / "pt_bag"))
             from pt_bag.bag_io import bag_topics, read_array
             recorded = {k.lstrip("/"): v[1] for k, v in bag_topics(tmp / "bag").items()}
             ks = np.unique(np.round(read_array(tmp / "bag", "state").t * rate).astype(np.int64))

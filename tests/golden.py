@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -79,39 +79,13 @@ ROBOT_GOLDEN = {
 }
 
 
-def unique_samples(times: Iterable[float], values: Iterable[Sequence[float]]
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Samples sorted by sample time, first occurrence of each time.
-
-    Lockstep retransmissions repeat a sample with identical values; any other repeat is
-    reported rather than silently dropped.
-    """
-    seen: dict[float, np.ndarray] = {}
-    for t, v in zip(times, values):
-        v = np.asarray(v, dtype=float)
-        t = float(t)
-        if t in seen:
-            if not np.array_equal(seen[t], v, equal_nan=True):
-                raise AssertionError(f"sample t = {t!r} received twice with different values: "
-                                     f"{seen[t].tolist()} and {v.tolist()}")
-            continue
-        seen[t] = v
-    t_sorted = np.array(sorted(seen), dtype=float)
-    width = max((len(v) for v in seen.values()), default=0)
-    return t_sorted, np.array([seen[t] for t in t_sorted], dtype=float).reshape(-1, width)
-
-
-def samples_of_messages(msgs: Iterable) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`unique_samples` of received Float64MultiArray messages (wire convention)."""
-    msgs = list(msgs)
-    return unique_samples([m.data[0] for m in msgs], [list(m.data[1:]) for m in msgs])
-
-
 def samples_of_bag(bag: Path | str, topic: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """``(t, values, labels)`` of a bag topic (labels without ``t``), unique by sample time."""
+    """``(t, values, labels)`` of a bag topic (labels without ``t``), one sample per sample
+    time; a time repeated with other values is an error (``ArrayTopic.unique(strict=True)``).
+    """
     from pt_bag.bag_io import read_array
     arr = read_array(bag, topic)
-    t, v = unique_samples(arr.t, arr.data[:, 1:])
+    t, v = arr.unique(strict=True)
     return t, v, arr.labels[1:]
 
 

@@ -4,7 +4,8 @@ Each :class:`RosTestEnv` reserves a ``ROS_DOMAIN_ID`` that no other process on t
 uses (:func:`pt_ros_common.domain.reserve_domain`: a lock per domain id and a look at the
 graph) and uses ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, so tests never hear each other
 nor anybody else's graph; it ends only the processes it started, by PID (their own process
-groups).
+groups).  What the benchmarks and the demos use too (the executables, derived parameter
+files, samples by time) is in :mod:`pt_ros_common.testing`.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ from pathlib import Path
 from collections.abc import Sequence
 from typing import Callable, Optional
 
-import numpy as np
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -26,18 +26,10 @@ from std_msgs.msg import Float64MultiArray
 
 from pt_ros_common.dds_profile import ENV as DDS_PROFILE_ENV, use_deep_history
 from pt_ros_common.domain import reserve_domain
+from pt_ros_common.testing import executable
 
 REPO = Path(__file__).resolve().parents[1]
-INSTALL = REPO / "ros2_ws" / "install"
 CONFIG = REPO / "src" / "pt_bringup" / "config"
-
-
-def executable(pkg: str, exe: str) -> Path:
-    """Path of a node executable in the colcon install tree (what ``ros2 run`` runs)."""
-    path = INSTALL / pkg / "lib" / pkg / exe
-    if not path.exists():
-        raise FileNotFoundError(f"{path} missing: build the workspace first (make build)")
-    return path
 
 
 class RosTestEnv:
@@ -228,36 +220,6 @@ def wait_final(env: RosTestEnv, boxes: Sequence, t_end: float, timeout: float = 
     """
     env.spin_until(lambda: all(any(m.data[0] == t_end for m in b[-50:]) for b in boxes),
                    timeout, f"the samples stamped t = {t_end} on every topic")
-
-
-def samples_by_time(msgs) -> tuple[np.ndarray, np.ndarray]:
-    """Unique samples of a data topic by sample time, in time order.
-
-    Lockstep retransmissions carry identical values, so the first copy is kept.
-    Returns ``(t, values)`` with ``values`` of shape (N, fields - 1).
-    """
-    seen: dict[float, list[float]] = {}
-    for m in msgs:
-        seen.setdefault(m.data[0], list(m.data[1:]))
-    t = np.array(sorted(seen))
-    return t, np.array([seen[k] for k in t])
-
-
-def derived_params(base: Path, out: Path, **sections: dict) -> Path:
-    """Write a copy of parameter file ``base`` with some values changed, per node section.
-
-    ``derived_params(f, tmp / "p.yaml", plant={"duration": 4.0}, **{"/**": {...}})``.
-    (A ``-p name:=value`` override does not beat a node-specific entry of a parameter file:
-    rcl applies it as a ``/**`` wildcard, so tests change the file instead.)
-    """
-    import yaml
-    doc = yaml.safe_load(Path(base).read_text())
-    for node, values in sections.items():
-        # the shipped files name their sections /**/plant etc. (any namespace)
-        key = next((k for k in doc if k == node or k.split("/")[-1] == node), node)
-        doc.setdefault(key, {"ros__parameters": {}})["ros__parameters"].update(values)
-    out.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return out
 
 
 def start_robot(env: RosTestEnv, params: Path, sim_args: tuple[str, ...] = ()) -> dict:

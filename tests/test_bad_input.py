@@ -30,8 +30,9 @@ from pt_core.nodes import node_specs, resolve_params
 from pt_core.simulate import sample_time, simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
-from ros_harness import (CONFIG, alive, derived_params, diagnostics_of, samples_by_time,
-                         spin_for, wait_diagnostics, wait_final, well_formed)
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import (CONFIG, alive, diagnostics_of, spin_for, wait_diagnostics, wait_final,
+                         well_formed)
 
 STATE = ["t", "x1", "x2", "x3"]
 NAN, INF = float("nan"), float("inf")

@@ -7,7 +7,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG, derived_params, samples_by_time, wait_diagnostics, wait_final
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import CONFIG, wait_diagnostics, wait_final
 
 
 def _done(status: list) -> bool:

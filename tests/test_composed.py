@@ -6,7 +6,8 @@ import numpy as np
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG, derived_params, samples_by_time, wait_final
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import CONFIG, wait_final
 
 
 def _equal_to_pt_core(msgs, ref_t, ref_v, what: str) -> None:

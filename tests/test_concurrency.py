@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from pt_ros_common.domain import reserve_domain
-from ros_harness import CONFIG, derived_params
+from pt_ros_common.testing import derived_params
+from ros_harness import CONFIG
 
 #: The checks the demo names when it fails (pt_bringup/demo.py).
 LOUD = ("demo: failed:",)

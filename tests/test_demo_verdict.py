@@ -18,7 +18,8 @@ import yaml
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from ros_harness import CONFIG, derived_params, start_process, wait_exit
+from pt_ros_common.testing import derived_params
+from ros_harness import CONFIG, start_process, wait_exit
 
 
 def _demo(ros, params, name: str):

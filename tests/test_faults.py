@@ -25,9 +25,10 @@ from pt_core.nodes import resolve_params
 from pt_core.simulate import sample_time, simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
-from ros_harness import (CONFIG, alive, call_trigger_retry, collect_qos, derived_params,
-                         diagnostics_of, kill_process, samples_by_time, send_signal, spin_for,
-                         start_process, wait_diagnostics, wait_final, well_formed)
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import (CONFIG, alive, call_trigger_retry, collect_qos, diagnostics_of,
+                         kill_process, send_signal, spin_for, start_process, wait_diagnostics,
+                         wait_final, well_formed)
 
 RATE = 1000.0
 OK, WARN = DiagnosticStatus.OK[0], DiagnosticStatus.WARN[0]

@@ -19,8 +19,9 @@ import numpy as np
 import pytest
 import yaml
 
-from golden import GOLDEN, Golden, assert_samples_equal, samples_of_bag, samples_of_messages
-from ros_harness import derived_params, executable, start_process, wait_exit
+from golden import GOLDEN, Golden, assert_samples_equal, samples_of_bag
+from pt_ros_common.testing import derived_params, executable, samples_by_time
+from ros_harness import start_process, wait_exit
 
 G1, G2, G3 = GOLDEN["1"], GOLDEN["2"], GOLDEN["3"]
 MAX_BAG_BYTES = 400 * 1024
@@ -120,7 +121,7 @@ def _replay_example1(ros, params):
     assert rc == 0, ros.log(rep)
     assert f"/state={n} in {n} steps, {n} answers on /control" in ros.log(rep), ros.log(rep)
     ros.spin_until(lambda: len(control) >= n, 10.0, "every replayed control")
-    return samples_of_messages(control)
+    return samples_by_time(control, strict=True)
 
 
 def test_example1_controller_reproduces_golden_control(ros):
@@ -185,7 +186,7 @@ def test_example2_observer_reproduces_golden_estimate(ros):
             raise AssertionError(f"no estimate of sample {k} (t = {t}) after 5 tries:\n"
                                  + "\n".join(ros.log(p)[-2000:] for p in ros.procs))
     rec_t, rec_xhat, labels = samples_of_bag(G2.bag, "state_estimate")
-    t, xhat = samples_of_messages(estimate)
+    t, xhat = samples_by_time(estimate, strict=True)
     assert_samples_equal(rec_t, rec_xhat, t, xhat, rtol=1e-12, what="state_estimate",
                          labels=labels)
 

@@ -13,8 +13,8 @@ from lifecycle_msgs.msg import Transition
 
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import (CONFIG, derived_params, kill_process, samples_by_time,
-                         send_signal, wait_diagnostics, wait_final)
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import CONFIG, kill_process, send_signal, wait_diagnostics, wait_final
 
 
 def _events(values: dict, name: str) -> int:

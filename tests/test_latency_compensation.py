@@ -14,7 +14,8 @@ from std_msgs.msg import Float64MultiArray
 
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
-from ros_harness import CONFIG, derived_params, spin_for, wait_diagnostics
+from pt_ros_common.testing import derived_params
+from ros_harness import CONFIG, spin_for, wait_diagnostics
 
 LABELS = ["t", "x1", "x2", "x3"]
 

@@ -31,8 +31,8 @@ from sensor_msgs.msg import JointState
 from pt_core.joint import BRIDGE
 from pt_core.robot import SIM, load_robot_file
 from pt_mujoco_sim.episode import run_lockstep
-from ros_harness import (CONFIG, alive, derived_params, samples_by_time, start_robot,
-                         wait_diagnostics)
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import CONFIG, alive, start_robot, wait_diagnostics
 
 ARM = CONFIG / "robot_arm_mujoco.yaml"
 PENDULUM = CONFIG / "robot_pendulum_mujoco.yaml"

@@ -13,7 +13,8 @@ from std_msgs.msg import Float64MultiArray
 from pt_core.ntv import NTVStateFeedback
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
-from ros_harness import CONFIG, derived_params
+from pt_ros_common.testing import derived_params
+from ros_harness import CONFIG
 
 X = [-1.0, 0.0, 1.0]
 

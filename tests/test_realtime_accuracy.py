@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 
-from ros_harness import CONFIG, derived_params, samples_by_time, wait_diagnostics
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import CONFIG, wait_diagnostics
 
 RATE_HZ = 250.0
 TP = 2.5

@@ -19,7 +19,8 @@ from pt_core.reference import stream_labels
 from pt_core.simulate import sample_time, simulate_sampled
 from pt_ros_common.messages import field_labels, make_array
 from pt_ros_common.qos import DATA_QOS
-from ros_harness import CONFIG, derived_params, wait_diagnostics
+from pt_ros_common.testing import derived_params
+from ros_harness import CONFIG, wait_diagnostics
 
 
 class _Loop:

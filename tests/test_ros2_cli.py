@@ -24,17 +24,10 @@ from cli_harness import assert_clean, started_pids, wait_status
 from pt_bag.bag_io import read_array
 from pt_core.config import ClosedLoopConfig
 from pt_core.simulate import simulate_sampled
-from ros_harness import CONFIG, derived_params, spin_for, start_process, wait_diagnostics
+from pt_ros_common.testing import derived_params
+from ros_harness import CONFIG, spin_for, start_process, wait_diagnostics
 
 EXAMPLES = {"1": "example1_ntv", "2": "example2_output_feedback", "3": "example3_smc_tp2"}
-
-
-def _unique(arr):
-    """Samples by time (first copy; a lockstep re-send and the deactivation u = 0 repeat a
-    time) and a check that a repeated state sample is the same sample.
-    """
-    t, idx = np.unique(arr.t, return_index=True)
-    return t, arr.data[idx, 1:]
 
 
 def _done(data) -> bool:
@@ -59,14 +52,14 @@ def _matches_pt_core(bag: Path, params: Path, ns: str = "", changes=None):
     ref = simulate_sampled(cfg, changes=changes)
     st = read_array(bag, f"{ns}/state")
     assert st.t[0] == 0.0, f"the bag's first state sample is at t = {st.t[0]}"
-    t, x = _unique(st)
+    t, x = st.unique()
     np.testing.assert_array_equal(t, ref.t, err_msg="state: not every sample of the episode")
     np.testing.assert_allclose(x, ref.x, rtol=1e-12, atol=0)
-    tu, u = _unique(read_array(bag, f"{ns}/control"))
+    tu, u = read_array(bag, f"{ns}/control").unique()
     np.testing.assert_array_equal(tu, ref.t, err_msg="control: not every sample")
     np.testing.assert_allclose(u[:, 0], ref.u, rtol=1e-12, atol=1e-300)
     if cfg.uses_observer:
-        te, xe = _unique(read_array(bag, f"{ns}/state_estimate"))
+        te, xe = read_array(bag, f"{ns}/state_estimate").unique()
         np.testing.assert_array_equal(te, ref.t)
         np.testing.assert_allclose(xe, ref.xhat, rtol=1e-12, atol=1e-300)
     return cfg, ref, (tu, u[:, 0])
@@ -169,7 +162,7 @@ def test_param_set_refuses_with_the_rule_and_a_change_acts_at_the_next_sample(cl
     # after the last answer of the pause (the one the plant waits for then)
     cfg = ClosedLoopConfig.from_file(str(params))
     base = simulate_sampled(cfg)
-    tu, u = _unique(read_array(bag, "control"))
+    tu, u = read_array(bag, "control").unique()
     j = int(np.nonzero(u[:, 0] != base.u)[0][0])
     assert before < tu[j] <= after + 0.001 + 1e-12, (before, tu[j], after)
     _matches_pt_core(bag, params, changes={j: {"controller": {"ntv.k": 8.0}}})

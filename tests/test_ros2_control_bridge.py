@@ -22,8 +22,8 @@ from std_msgs.msg import Float64MultiArray
 from pt_core.joint import BRIDGE
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import COMMAND_QOS, DATA_QOS
-from ros_harness import (CONFIG, alive, derived_params, samples_by_time, spin_for,
-                         wait_diagnostics)
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import CONFIG, alive, spin_for, wait_diagnostics
 
 ROBOT = CONFIG / "robot_joint_effort.yaml"
 J = 0.5                        # joint.inertia of robot_joint_effort.yaml

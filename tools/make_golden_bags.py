@@ -125,7 +125,7 @@ def decimate(src: Path | str, dst: Path | str, every: int,
 
 def write_params(g: Golden, out: Path) -> Path:
     """Write the golden parameter file of ``g`` (base file, or derived) with a header."""
-    from ros_harness import derived_params
+    from pt_ros_common.testing import derived_params
     base = CONFIG / f"{g.base}.yaml"
     head = (f"# Golden parameter file of tests/data/{g.name}/ (tools/make_golden_bags.py):\n"
             f"# the nodes of that recording ran with exactly this file.\n"
@@ -148,7 +148,8 @@ def write_params(g: Golden, out: Path) -> Path:
 
 def record(g: Golden, params: Path, raw: Path, work: Path, timeout: float = 600.0) -> str:
     """Run ``g``'s example in lockstep with the real nodes and record ``raw``."""
-    from ros_harness import RosTestEnv, executable, start_process
+    from pt_ros_common.testing import executable
+    from ros_harness import RosTestEnv, start_process
     work.mkdir(parents=True, exist_ok=True)
     env = RosTestEnv(work)
     try:

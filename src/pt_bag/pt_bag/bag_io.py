@@ -194,13 +194,13 @@ class ArrayTopic:
         """Return the column called ``label``."""
         return self.data[:, self.labels.index(label)]
 
-    def unique(self) -> tuple[np.ndarray, np.ndarray]:
+    def unique(self, strict: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """``(t, values)``: one row per sample time, in time order, the first copy of each
-        (a lockstep re-send, or the u = 0 of a deactivation, repeats a time); ``values`` are
-        the columns after ``t``.
+        (:func:`pt_core.simulate.unique_samples`, ``strict`` refuses a time repeated with
+        other values); ``values`` are the columns after ``t``.
         """
-        t, idx = np.unique(self.t, return_index=True)
-        return t, self.data[idx, 1:]
+        from pt_core.simulate import unique_samples
+        return unique_samples(self.t, self.data[:, 1:], strict)
 
     def __len__(self) -> int:
         return int(self.receive_ns.shape[0])

@@ -31,14 +31,6 @@ import numpy as np
 TOLERANCE = 1e-8
 
 
-def _samples(box) -> tuple[np.ndarray, np.ndarray]:
-    seen: dict = {}
-    for m in box:
-        seen.setdefault(m.data[0], list(m.data[1:]))
-    t = np.array(sorted(seen))
-    return t, np.array([seen[k] for k in t])
-
-
 def _run(params: Path, robot: dict, out: Path, timeout: float) -> dict:
     """Run the nodes; ``{chain: (t, x)}``, the commands, the bridge's last diagnostics."""
     from pt_bringup.demo import ros_graph
@@ -55,6 +47,7 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
     from pt_core.joint import BRIDGE
     from pt_core.robot import SIM
     from pt_ros_common.qos import DATA_QOS, STATUS_QOS
+    from pt_ros_common.testing import samples_by_time
 
     chains = robot["chains"]
     topics = [chains.topic(i, "state") for i in range(len(chains.names))]
@@ -95,7 +88,7 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
           30.0, "the last sample through the bridge", procs)
     _wait(node, executor, lambda: _statuses(diagnostics).get(f"/{BRIDGE}", {}).get("t")
           == str(last), 30.0, "the bridge's diagnostics", procs)
-    return {"states": {t: _samples(b) for t, b in boxes.items()},
+    return {"states": {t: samples_by_time(b) for t, b in boxes.items()},
             "commands": np.array([list(m.data) for m in commands]),
             "bridge": _statuses(diagnostics)[f"/{BRIDGE}"]}
 

@@ -25,7 +25,7 @@ from .config import ClosedLoopConfig, build_controller, build_observer, build_pl
 from .nodes import resolve_params
 from .reference import Tracking, continue_controller
 
-__all__ = ["sample_time", "sample_index", "Trajectory", "simulate_sampled",
+__all__ = ["sample_time", "sample_index", "unique_samples", "Trajectory", "simulate_sampled",
            "simulate_continuous", "simulate_batch"]
 
 
@@ -39,6 +39,49 @@ def sample_index(t: float, rate_hz: float) -> int:
     number of sample periods it spans, i.e. the index of the episode's last sample.
     """
     return int(round(t * rate_hz))
+
+
+def unique_samples(t, values, strict: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """One sample per sample time, in time order: the first copy of each.
+
+    A lockstep re-send repeats a sample with the same values; the u = 0 a controller sends
+    when it is deactivated repeats the time of its last control with another value.
+
+    Parameters
+    ----------
+    t : (N,) array_like
+        Sample times, in any order.
+    values : (N, M) array, or a sequence of N rows
+        The values of each sample; of a sequence only the rows kept are read (all of them
+        with ``strict``).
+    strict : bool
+        Refuse a time that is repeated with other values.
+
+    Returns
+    -------
+    t : (K,) array
+        The distinct sample times, ascending.
+    values : (K, M) array
+        The first copy of each.
+
+    Raises
+    ------
+    ValueError
+        With ``strict``: a sample time repeated with other values (both are named).
+    """
+    t = np.asarray(t, dtype=float)
+    times, first = np.unique(t, return_index=True)
+    if isinstance(values, np.ndarray):
+        kept = values[first]
+    else:
+        kept = np.array([values[i] for i in first], dtype=float)
+    if strict:
+        for i, k in enumerate(np.searchsorted(times, t)):
+            row = np.asarray(values[i], dtype=float)
+            if i != first[k] and not np.array_equal(row, kept[k], equal_nan=True):
+                raise ValueError(f"sample t = {float(t[i])!r} received twice with different "
+                                 f"values: {kept[k].tolist()} and {row.tolist()}")
+    return times, kept
 
 
 @dataclass

@@ -11,7 +11,8 @@ from pt_core.config import ClosedLoopConfig, build_controller, build_plant
 from pt_core.metrics import compute_metrics
 from pt_core.schedule import PHASE_POST, PHASE_PRESCRIBED
 from pt_core.simulate import (Trajectory, last_sample_before, sample_index, sample_time,
-                              simulate_batch, simulate_continuous, simulate_sampled)
+                              simulate_batch, simulate_continuous, simulate_sampled,
+                              unique_samples)
 
 EX1 = {"law": "ntv", "tp": 1.0, "ntv.k": 6.0, "guard.freeze_before": 0.01}
 
@@ -195,3 +196,28 @@ def test_a_parameter_change_at_sample_j_acts_from_u_j_on(example_path):
         simulate_sampled(cfg, duration=0.01, changes={0: {"plant": {"x0": [0.0] * 3}}})
     with pytest.raises(ValueError, match=r"ntv\.k: must be > order n = 3"):
         simulate_sampled(cfg, duration=0.01, changes={0: {"controller": {"ntv.k": 2.0}}})
+
+
+def test_unique_samples_keeps_the_first_copy_of_each_time_in_time_order():
+    """Received out of order, a re-send (same values) and a deactivation's u = 0 (same time,
+    another value): one row per time, ascending, the first copy; a sequence of rows gives
+    the same as an array; ``strict`` names a time repeated with other values.
+    """
+    t = [0.002, 0.0, 0.001, 0.002, 0.001]
+    v = [[3.0, 30.0], [1.0, 10.0], [2.0, 20.0], [3.0, 30.0], [0.0, 0.0]]
+    want_t = np.array([0.0, 0.001, 0.002])
+    want_v = np.array([[1.0, 10.0], [2.0, 20.0], [3.0, 30.0]])
+    for values in (v, np.array(v), [tuple(r) for r in v]):
+        got_t, got_v = unique_samples(t, values)
+        np.testing.assert_array_equal(got_t, want_t)
+        np.testing.assert_array_equal(got_v, want_v)
+        assert got_v.dtype == np.float64 and got_v.shape == (3, 2)
+    with pytest.raises(ValueError, match=r"t = 0\.001 received twice .* \[2\.0, 20\.0\] and "
+                                         r"\[0\.0, 0\.0\]"):
+        unique_samples(t, v, strict=True)
+    same = unique_samples(t[:4], np.array(v[:4]), strict=True)   # a re-send is no conflict
+    np.testing.assert_array_equal(same[1], want_v)
+    nan = unique_samples([1.0, 1.0], [[math.nan], [math.nan]], strict=True)[1]
+    assert nan.shape == (1, 1) and math.isnan(nan[0, 0])
+    empty_t, empty_v = unique_samples([], np.zeros((0, 2)))
+    assert empty_t.shape == (0,) and empty_v.shape == (0, 2)

@@ -1,14 +1,74 @@
-"""Checks shared by the node packages' own tests."""
+"""What the tests, the benchmarks and the demos share to run pt_control's nodes.
+
+:func:`executable` finds a node executable as ``ros2 run`` does, :func:`derived_params`
+writes a copy of a parameter file with some values changed, :func:`samples_by_time` turns
+received messages of the wire convention into one sample per sample time, and
+:func:`check_node_interface` is the interface check of the node packages' own tests.
+(The ROS-free checks, e.g. the lint test, are in :mod:`pt_core.testing`.)
+"""
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
 import rclpy
 
 from pt_core.nodes import node_specs
+from pt_core.simulate import unique_samples
 
 from .domain import reserve_domain
 
-__all__ = ["check_node_interface"]
+__all__ = ["executable", "derived_params", "samples_by_time", "check_node_interface"]
+
+
+def executable(pkg: str, name: str) -> Path:
+    """Path of the executable ``name`` of package ``pkg`` in the sourced install tree (the
+    ament index, where ``ros2 run`` looks).
+
+    Raises
+    ------
+    FileNotFoundError
+        The package is not on ``AMENT_PREFIX_PATH`` or has no such executable: build the
+        workspace (``make build``) and run through ``tools/with_env.sh``.
+    """
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        path = Path(get_package_prefix(pkg)) / "lib" / pkg / name
+    except PackageNotFoundError:
+        raise FileNotFoundError(f"package {pkg} is not in the sourced install tree: build the "
+                                f"workspace first (make build)") from None
+    if not path.exists():
+        raise FileNotFoundError(f"{path} missing: build the workspace first (make build)")
+    return path
+
+
+def derived_params(base: Path | str, out: Path, **sections: dict) -> Path:
+    """Write a copy of parameter file ``base`` with some values changed, per node section.
+
+    ``derived_params(f, tmp / "p.yaml", plant={"duration": 4.0}, **{"/**": {...}})``: a
+    section is found by its full name or by its last part (the shipped files name theirs
+    ``/**/plant`` etc.: any namespace), and made if the file has none.  (A ``-p
+    name:=value`` override does not beat a node-specific entry of a parameter file: rcl
+    applies it as a ``/**`` wildcard, so tests change the file instead.)
+    """
+    import yaml
+    doc = yaml.safe_load(Path(base).read_text())
+    for node, values in sections.items():
+        key = next((k for k in doc if k == node or k.split("/")[-1] == node), node)
+        doc.setdefault(key, {"ros__parameters": {}})["ros__parameters"].update(values)
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def samples_by_time(msgs, strict: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Received Float64MultiArray messages of the wire convention (``data[0]`` the sample
+    time) as ``(t, values)``, one sample per time in time order, the first copy of each
+    (:func:`pt_core.simulate.unique_samples`; ``strict`` refuses a time repeated with other
+    values).  ``values`` has shape (N, fields - 1).
+    """
+    msgs = list(msgs)
+    return unique_samples([m.data[0] for m in msgs], [m.data[1:] for m in msgs], strict)
 
 
 def check_node_interface(node_class, role: str, ros_args: tuple[str, ...] = ()) -> None:
