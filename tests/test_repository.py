@@ -1,4 +1,4 @@
-"""The repository keeps what every ROS package and the README promise."""
+"""The repository keeps what every ROS package, the README and the docs promise."""
 
 from __future__ import annotations
 
@@ -75,18 +75,123 @@ def test_launch_files_name_real_packages_and_examples(launch):
         assert exe in _entry_points(pkg), f"{pkg} has no executable {exe}"
 
 
-def test_readme_parameter_reference_is_current():
-    spec = importlib.util.spec_from_file_location("upd", ROOT / "tools/update_readme_params.py")
+def _tool(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "tools" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    text = (ROOT / "README.md").read_text()
-    assert mod.render(text) == text, "run tools/update_readme_params.py"
+    return mod
+
+
+def test_parameter_reference_is_current():
+    """docs/parameters.md holds exactly what the generator makes of the specs today."""
+    gen = _tool("update_parameters_doc")
+    text = (ROOT / "docs/parameters.md").read_text()
+    assert gen.render(text) == text, "run tools/update_parameters_doc.py"
+    with pytest.raises(ValueError, match="one block"):
+        gen.render(text.replace(gen.END, ""))        # a lost marker is an error, not "current"
 
 
 def test_readme_gives_the_two_commands_and_ci_calls_the_test_one():
+    """README's command block starts with ``make demo`` and ``make test``, both Makefile
+    targets, and ``.ci/run`` ends with README's test command.
+    """
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(r"## The two commands\n.*?```bash\n(.*?)```", readme, re.S).group(1)
+    commands = [line.split("#")[0].strip() for line in block.splitlines()]
+    assert commands == ["make demo", "make test"], commands
+    make = (ROOT / "Makefile").read_text()
+    assert re.search(r"^demo: ", make, re.M) and re.search(r"^test: ", make, re.M)
+    ci = [line for line in (ROOT / ".ci/run").read_text().splitlines()
+          if line.strip() and not line.lstrip().startswith("#")]
+    assert ci[-1].strip() == "make test", ci[-1]
+
+
+# -- README is a front door; docs link only into the repository -------------------------
+DOCS = sorted([ROOT / "README.md", ROOT / "CONTRIBUTING.md", *(ROOT / "docs").glob("*.md")])
+
+
+def _prose(text: str) -> str:
+    """Markdown without fenced code blocks and inline code (links there are not links)."""
+    text = re.sub(r"^```.*?^```", "", text, flags=re.S | re.M)
+    return re.sub(r"`[^`\n]*`", "", text)
+
+
+def _links(text: str) -> list[str]:
+    """Targets of the inline and reference-style links and images of a markdown text."""
+    prose = _prose(text)
+    found = re.findall(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)", prose)
+    found += re.findall(r"^\s*\[[^\]]+\]:\s*(\S+)", prose, re.M)
+    found += re.findall(r"<((?:https?|ftp)://[^>]+)>", prose)
+    return found
+
+
+def _slug(heading: str) -> str:
+    """GitHub's anchor of a heading: lower case, punctuation but ``-`` and ``_`` dropped,
+    each space a hyphen.
+    """
+    return re.sub(r"[^\w\- ]", "", heading.lower()).replace(" ", "-")
+
+
+def _anchors(path: Path) -> set[str]:
+    """The heading anchors of a markdown file (a repeated heading numbered -1, -2, ...)."""
+    anchors: set[str] = set()
+    text = re.sub(r"^```.*?^```", "", path.read_text(), flags=re.S | re.M)
+    for heading in re.findall(r"^#{1,6}\s+(.+?)\s*#*\s*$", text, re.M):
+        slug = candidate = _slug(heading)
+        i = 0
+        while candidate in anchors:
+            i += 1
+            candidate = f"{slug}-{i}"
+        anchors.add(candidate)
+    return anchors
+
+
+def test_slug_rule():
+    assert _slug("The paper's examples and `pt-sim`") == "the-papers-examples-and-pt-sim"
+    assert _slug("A ros2_control robot (the bridge)") == "a-ros2_control-robot-the-bridge"
+    assert _slug("The singular gain: the guard") == "the-singular-gain-the-guard"
+    assert _slug("Known limits") == "known-limits"
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_link_resolves_to_a_file_in_the_repository(doc):
+    """Every link of README.md, CONTRIBUTING.md and docs/*.md is relative, lands on an
+    existing file inside the repository, and its #anchor on a heading there; nothing names
+    the shared directory beside the clone.
+    """
+    text = doc.read_text()
+    assert "../shared" not in text, f"{doc.name} points outside the repository"
+    for target in _links(text):
+        assert not re.match(r"^[a-z][a-z0-9+.-]*:|^//", target, re.I), \
+            f"{doc.name}: {target} links outside the repository"
+        path, _, anchor = target.partition("#")
+        dest = (doc.parent / path).resolve() if path else doc
+        assert dest.is_relative_to(ROOT), f"{doc.name}: {target} is outside the repository"
+        assert dest.is_file(), f"{doc.name}: {target} does not exist"
+        if anchor and dest.suffix == ".md":
+            assert anchor in _anchors(dest), f"{doc.name}: {target}: no such heading"
+
+
+def test_readme_is_a_front_door():
+    """README: at most 250 lines; no figures that go stale (dates, test counts, measured
+    values in scientific notation: those live in docs/ with their commands); the launch and
+    the robot's launch; a picture; every package of src/; a link to every document.
+    """
     text = (ROOT / "README.md").read_text()
-    assert "make demo" in text and "make test" in text
-    assert "make test" in (ROOT / ".ci/run").read_text()
+    assert len(text.splitlines()) <= 250
+    assert not re.search(r"\b20\d\d-[01]\d-[0-3]\d\b", text), "a date in README"
+    assert not re.search(r"\b\d+\s+(?:\w+[- ])?tests?\b", text), "a test count in README"
+    assert not re.search(r"\b\d(?:\.\d+)?e[-+]?\d+\b", text), "a measured value in README"
+    assert "ros2 launch pt_bringup pt_control.launch.py example:=" in text
+    assert "ros2 launch pt_bringup pt_control.launch.py robot:=mujoco" in text
+    links = _links(text)
+    assert any(re.fullmatch(r"docs/figures/\w+\.png", t) for t in links), "no picture"
+    table = text.split("## Packages\n")[1].split("\n## ")[0]
+    for xml in sorted((ROOT / "src").glob("*/package.xml")):
+        assert f"| `src/{xml.parent.name}` |" in table, f"{xml.parent.name} not in the table"
+    documents = [p.relative_to(ROOT).as_posix() for p in DOCS if p.name != "README.md"]
+    assert set(documents) <= {t.partition("#")[0] for t in links}, \
+        f"not linked from README: {set(documents) - set(links)}"
 
 
 def test_every_example_file_loads():
