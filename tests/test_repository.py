@@ -189,9 +189,9 @@ def test_readme_is_a_front_door():
     table = text.split("## Packages\n")[1].split("\n## ")[0]
     for xml in sorted((ROOT / "src").glob("*/package.xml")):
         assert f"| `src/{xml.parent.name}` |" in table, f"{xml.parent.name} not in the table"
-    documents = [p.relative_to(ROOT).as_posix() for p in DOCS if p.name != "README.md"]
-    assert set(documents) <= {t.partition("#")[0] for t in links}, \
-        f"not linked from README: {set(documents) - set(links)}"
+    documents = {p.relative_to(ROOT).as_posix() for p in DOCS if p.name != "README.md"}
+    unlinked = documents - {t.partition("#")[0] for t in links}
+    assert not unlinked, f"not linked from README: {sorted(unlinked)}"
 
 
 def test_every_example_file_loads():
