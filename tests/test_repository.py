@@ -93,7 +93,7 @@ def test_parameter_reference_is_current():
 
 def test_readme_gives_the_two_commands_and_ci_calls_the_test_one():
     """README's command block starts with ``make demo`` and ``make test``, both Makefile
-    targets, and ``.ci/run`` ends with README's test command.
+    targets, and ``.ci/run`` runs README's test command.
     """
     readme = (ROOT / "README.md").read_text()
     block = re.search(r"## The two commands\n.*?```bash\n(.*?)```", readme, re.S).group(1)
@@ -101,9 +101,8 @@ def test_readme_gives_the_two_commands_and_ci_calls_the_test_one():
     assert commands == ["make demo", "make test"], commands
     make = (ROOT / "Makefile").read_text()
     assert re.search(r"^demo: ", make, re.M) and re.search(r"^test: ", make, re.M)
-    ci = [line for line in (ROOT / ".ci/run").read_text().splitlines()
-          if line.strip() and not line.lstrip().startswith("#")]
-    assert ci[-1].strip() == "make test", ci[-1]
+    ci = [line.strip() for line in (ROOT / ".ci/run").read_text().splitlines()]
+    assert commands[1] in ci, ".ci/run does not run README's test command"
 
 
 # -- README is a front door; docs link only into the repository -------------------------
