@@ -1,5 +1,5 @@
 """The ROS 2 way, for real: ``ros2 launch``, ``ros2 param``, ``ros2 lifecycle``, ``ros2 topic``,
-``ros2 node`` and ``ros2 service`` as a Jazzy user types them (README, "The native ROS way").
+``ros2 node`` and ``ros2 service`` as a Jazzy user types them (docs/usage.md, "The native ROS way").
 
 Every test runs on a domain of its own (the ``ros`` fixture) and ends what it started; the
 CLI comes from a Jazzy install or the ros2cli kit (tests/cli_harness.py says what happens

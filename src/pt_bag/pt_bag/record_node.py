@@ -179,9 +179,12 @@ class RecordNode(LifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         end = time.monotonic() + self.match_timeout
         self._discover()
-        while self._missing() and time.monotonic() < end:
+        while self._missing() and time.monotonic() < end and not signals.STOP:
             time.sleep(0.02)     # the graph cache updates without spinning
             self._discover()
+        if signals.STOP:         # Ctrl-C while waiting: the publishers are leaving too
+            self.get_logger().info("interrupted while waiting for the publishers")
+            return FAILURE
         if self._missing():
             self.configure_error = (f"no publisher of the required topics {self._missing()} "
                                     f"after {self.match_timeout} s")
@@ -228,8 +231,8 @@ class RecordNode(LifecycleNode):
     def _wait_matched(self, end: float) -> None:
         """Until every subscription sees every publisher the graph shows (until ``end``)."""
         while time.monotonic() < end:
-            if all(sub.get_publisher_count() >= self.count_publishers(name)
-                   for name, sub in self._subs.items()):
+            if signals.STOP or all(sub.get_publisher_count() >= self.count_publishers(name)
+                                   for name, sub in self._subs.items()):
                 return
             time.sleep(0.01)
         late = [n for n, s in self._subs.items()

@@ -1,5 +1,5 @@
 # Example 1 baseline: the linear prescribed-time law of Song et al. (2017) as quoted in the paper,
-# tp = 6.2 s, k1 = k2 = 0.6, k = 1, x0 = [-1, 0, 1]; v^-4 reading (see README, errata 7).
+# tp = 6.2 s, k1 = k2 = 0.6, k = 1, x0 = [-1, 0, 1]; v^-4 reading (docs/paper.md, item 7).
 /**:
   ros__parameters:
     order: 3

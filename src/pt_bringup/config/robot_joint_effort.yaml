@@ -1,4 +1,4 @@
-# One effort-controlled robot joint through ros2_control (README, "A ros2_control robot"):
+# One effort-controlled robot joint through ros2_control (docs/usage.md, "A ros2_control robot"):
 # J q'' = tau with J = 0.5 kg m^2, so x1 = q, x2 = q', u = tau / J (a = 0), driven from
 # q = 1 rad to rest at 0 in tp = 4 s by Theorem 1's law (n = 2, k = 6).  Real time at 200 Hz.
 # ros2 launch pt_bringup pt_control.launch.py robot:=true runs it against the plant's joint

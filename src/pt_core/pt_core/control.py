@@ -183,7 +183,7 @@ class LawSpec:
     name : str
         Value of the controller's ``law`` parameter.
     summary : str
-        One line for the ``law`` parameter's description and README.
+        One line for the ``law`` parameter's description and docs/parameters.md.
     params : tuple of ParamSpec
         The law's own parameters, named ``<name>.*``; the controller declares them only
         when this law is selected.

@@ -56,7 +56,7 @@ class ParameterLayer:
     Attributes
     ----------
     name : str
-        Who owns them (for messages and README).
+        Who owns them (for messages and docs/parameters.md).
     specs : tuple of ParamSpec
         Parameters with a rule, checked like pt_core's.
     nodes : tuple of str

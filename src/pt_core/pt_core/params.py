@@ -42,7 +42,7 @@ class ParamSpec:
     default : value or callable
         Default value, or ``f(n)`` for order-dependent defaults.
     description : str
-        Shown by ``ros2 param describe`` and in README.
+        Shown by ``ros2 param describe`` and in docs/parameters.md.
     read_only : bool
         Structural: cannot change after start-up.
     lo, hi : float, optional
@@ -80,7 +80,7 @@ class ParamSpec:
 
     # -- the rule ---------------------------------------------------------------------
     def range_text(self) -> str:
-        """The range as written in messages and README (``"(0, 1e+06]"``, ``"[1, 20]"``)."""
+        """The range as written in messages and docs/parameters.md (``"(0, 1e+06]"``, ``"[1, 20]"``)."""
         if self.lo is None and self.hi is None:
             return ""
         fmt = (lambda v: f"{int(v)}") if self.value_type == "int" else (lambda v: f"{v:g}")
@@ -200,7 +200,7 @@ def _as_list(value: Any, strict: bool) -> Optional[list[float]]:
 
 
 def doc_default(text: str):
-    """Decorator: attach the README text of an order-dependent default (``zeros(n)``)."""
+    """Decorator: attach the docs text of an order-dependent default (``zeros(n)``)."""
     def wrap(fn):
         fn.doc = text
         return fn
@@ -248,7 +248,7 @@ COMMON: tuple[ParamSpec, ...] = (ORDER, SYSTEM_A, SYSTEM_C, RATE_HZ, LOCKSTEP)
 
 
 def markdown_table(title: str, specs: Sequence[ParamSpec]) -> str:
-    """A README table of ``specs`` under a ``####`` heading (tools/update_readme_params.py)."""
+    """A docs table of ``specs`` under a ``####`` heading (tools/update_parameters_doc.py)."""
     lines = [f"#### {title}", "", "| parameter | type | default | range / choices | ro | "
              "description |", "|---|---|---|---|---|---|"]
     for s in specs:

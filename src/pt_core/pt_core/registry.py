@@ -15,7 +15,7 @@ from .smc import LAW as SMC_LAW
 
 __all__ = ["LAWS", "law", "law_names"]
 
-#: Every law, in the order README lists them.
+#: Every law, in the order docs/parameters.md lists them.
 LAWS: dict[str, LawSpec] = {spec.name: spec for spec in (
     NTV_LAW,
     SMC_LAW,

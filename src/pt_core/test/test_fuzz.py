@@ -14,7 +14,7 @@ the observer step, the plant step and h:
 200 / n, since phi_n is a polynomial of degree up to n - 1 in x times bounded derivatives of
 h, so the true value of u itself exceeds 1e308 beyond that, e.g. x2 = -1e62 at n = 6 gives
 u = -inf; the linear laws: 6, their u grows like mu^n |x| and a sampled loop never reaches
-such states), for the observer step |u|, |y| <= 1e6 with the guard that README and
+such states), for the observer step |u|, |y| <= 1e6 with the guard that docs/usage.md and
 docs/observer.md require (``freeze_before >= rate_factor * dt / substeps``); for the plant
 step |x|, |u| <= 1e6, |a_i| <= 10, dt <= 0.01.  Derandomized, so every run draws the same
 examples.
