@@ -191,17 +191,15 @@ def test_lifecycle_deactivate_holds_the_plant_activate_resumes_reset_restarts(cl
         cli.ros.spin_until(lambda: len(control) and control[-1].data[1] == 0.0, 10.0,
                            "the deactivation's u = 0")
     held = _fresh(cli, "/plant/status")
-    spin_for(cli.ros, 2.0)
+    spin_for(cli.ros, 3.0)
     # the plant goes at most one sample past the last control sent (an answer, or the
-    # deactivation's u = 0, that reached the stopped plant after it resumed), then holds there
+    # deactivation's u = 0, that reached the stopped plant after it resumed, which a lost and
+    # re-sent message can make seconds later), and never further
     t_sent = max(m.data[0] for m in control)
     times = {m.data[0] for m in held}
-    assert max(times) <= t_sent + 0.001 + 1e-12, (times, t_sent)
-    late = _fresh(cli, "/plant/status")
-    spin_for(cli.ros, 1.0)
-    assert {m.data[0] for m in late} == {max(times)}, (
-        f"the plant moved on while the controller was inactive: {times}, then "
-        f"{sorted({m.data[0] for m in late})}")
+    assert max(times) <= t_sent + 0.001 + 1e-12 and len(times) <= 2, (
+        f"the plant moved on while the controller was inactive: {sorted(times)}, the last "
+        f"control sent for t = {t_sent}")
     t_held = max(times)
     # out of order: refused by the CLI with the available transitions; the node lives on
     res = cli.run("lifecycle", "set", "/controller", "deactivate")
@@ -211,15 +209,15 @@ def test_lifecycle_deactivate_holds_the_plant_activate_resumes_reset_restarts(cl
     assert "Transitioning successful" in res.stdout, res.stdout + res.stderr
     wait_status(cli.ros, resumed, lambda d: d[0] > t_held + 0.1, 60.0, "the plant to resume")
     restarted = _fresh(cli, "/plant/status")
-    t_last = restarted[-1].data[0]
     diag = cli.ros.collect("/diagnostics", DiagnosticArray)
     res = cli.run("service", "call", "/plant/reset", "std_srvs/srv/Trigger")
     assert "success=True" in res.stdout, res.stdout + res.stderr
-    # the plant's own 1 Hz report (a few messages, none lost while the probe waits for the
-    # CLI): the reset counted and the time below where the old episode was
+    # the plant's own 1 Hz report counts the reset, and its samples begin again at t = 0
     wait_diagnostics(cli.ros, diag, "/plant",
-                     lambda lvl, msg, v: int(v.get("events.reset", "0")) >= 1
-                     and float(v["t"]) < t_last, 60.0, "a new episode")
+                     lambda lvl, msg, v: int(v.get("events.reset", "0")) >= 1, 60.0,
+                     "the reset in the plant's diagnostics")
+    cli.ros.spin_until(lambda: any(m.data[0] == 0.0 for m in restarted), 60.0,
+                       "the new episode's t = 0")
     assert cli.interrupt(p)[0] == 0
     assert_clean(cli.output(p), "ros2 launch")
 

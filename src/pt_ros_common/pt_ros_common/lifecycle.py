@@ -27,11 +27,13 @@ activates itself unless its ``managed`` parameter is true
 from __future__ import annotations
 
 import functools
+import time
 import traceback
 from typing import Any, Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from lifecycle_msgs.srv import ChangeState
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from std_msgs.msg import Float64MultiArray
@@ -49,6 +51,9 @@ FAILURE = TransitionCallbackReturn.FAILURE
 
 #: The clock of every pt_control timer: wall (steady) time, whatever ``use_sim_time`` says.
 WALL = Clock(clock_type=ClockType.STEADY_TIME)
+
+#: Seconds a node waits at shutdown for its readers to acknowledge what it published.
+FLUSH_S = 1.0
 
 
 def transition(callback):
@@ -229,6 +234,22 @@ class ManagedNode(LifecycleNode):
             self.stop()              # may still publish (the controller's u = 0)
             self.active = False
 
+    def _flush_publishers(self, budget_s: float = FLUSH_S) -> None:
+        """Before the publishers go: let their matched readers acknowledge what is sent,
+        for at most ``budget_s`` in all.  A recorder behind the loop gets the tail of the
+        episode that would otherwise leave with this process (Ctrl-C right after the
+        episode's end: the last 216 of 8001 samples were missing from a loaded launch's bag).
+        """
+        end = time.monotonic() + budget_s
+        for entity_type, entity in self._entities:
+            left = end - time.monotonic()
+            if entity_type != "lifecycle_publisher" or left <= 0:
+                continue
+            try:
+                entity.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            except Exception:  # noqa: BLE001 - best effort on the way out
+                pass
+
     def managed(self, entity_type: str, entity: Any) -> Any:
         """Register a subscription, service, timer or publisher for :meth:`teardown`."""
         self._entities.append((entity_type, entity))
@@ -281,6 +302,7 @@ class ManagedNode(LifecycleNode):
     @transition
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_working()
+        self._flush_publishers()
         self.teardown()
         self._enter("finalized")
         return SUCCESS
