@@ -11,8 +11,9 @@ Usage::
               [--duration S] [--ros-args ...]
 
 The same settings exist as ROS parameters (``topics``, ``out``,
-``storage``, ``duration``); a ``--ros-args -p name:=value`` override wins
-over the command-line option.
+``storage``, ``duration``; :data:`SPECS` has them all, with their rules); a
+``--ros-args -p name:=value`` override wins over the command-line option, and a
+value that breaks its rule fails ``configure`` with the rule.
 
 Lifecycle (a managed node, like the loop's nodes)
 ------------------------------------------------
@@ -51,6 +52,9 @@ Behaviour
   (``qos.<topic>``).  Each reader may hold 200000 samples, not Fast DDS's default
   5000 (:mod:`pt_ros_common.dds_profile`): a reader more than that behind loses every
   later sample.
+* It spins on rclpy's events executor (:mod:`pt_ros_common.node_main`'s default): with
+  the SingleThreadedExecutor's cost per callback a recorder falls behind a 500 Hz lockstep
+  loop of six topics on a loaded machine and loses samples from its readers' queues.
 * The receive timestamp of each message is ``node.get_clock().now()`` in ns
   at the start of the callback: wall-clock (system) time by default, sim
   time when the node runs with ``use_sim_time:=true``. The sample time of
@@ -62,6 +66,7 @@ from __future__ import annotations
 from pt_ros_common import signals  # noqa: F401  first: SIGINT while importing is no traceback
 
 import argparse  # noqa: E402
+import dataclasses  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from datetime import datetime  # noqa: E402
@@ -70,21 +75,21 @@ from pathlib import Path  # noqa: E402
 from typing import Any, Sequence  # noqa: E402
 
 import rclpy  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
-from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn  # noqa: E402
-from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
-from pt_ros_common.dds_profile import use_deep_history  # noqa: E402
+from pt_core.params import ParamSpec  # noqa: E402
+from pt_ros_common.deployment import MANAGED  # noqa: E402
 from pt_ros_common.health import Health  # noqa: E402
 from pt_ros_common.lifecycle import WALL, refuse_bad_transitions, transition  # noqa: E402
+from pt_ros_common.node_main import run_node  # noqa: E402
+from pt_ros_common.parameters import NODE_OPTIONS, BadParameterFile, NodeParameters  # noqa: E402
 
 from pt_bag.bag_io import jazzy_typestore  # noqa: E402
 from pt_bag.bag_writer import STORAGE_PLUGINS, BagWriter, qos_from_rclpy  # noqa: E402
 from pt_bag.ros_args import (QUEUE_DEPTH, adapt_request_qos, describe_qos,  # noqa: E402
                              import_message_type, keep_last_qos, split_ros_args)
 
-__all__ = ["DEFAULT_TOPICS", "QUEUE_DEPTH", "RecordNode", "import_message_type",
+__all__ = ["DEFAULT_TOPICS", "SPECS", "QUEUE_DEPTH", "RecordNode", "import_message_type",
            "split_ros_args", "adapt_request_qos", "keep_last_qos", "parse_args", "main"]
 
 #: What the recorder records by default: every topic of the pt_control loop.
@@ -98,6 +103,29 @@ DEFAULT_TOPICS: tuple[str, ...] = (
     "controller/status",
     "/clock",
 )
+
+TOPICS = ParamSpec("topics", "string_array", DEFAULT_TOPICS,
+                   "Topics to record (a relative name resolves in the node's namespace; read "
+                   "at configure).")
+OUT = ParamSpec("out", "string", "",
+                "Bag directory to create; it must not exist (\"\" = rosbag2_YYYY_MM_DD-HH_MM_SS; "
+                "read at configure).")
+STORAGE = ParamSpec("storage", "string", "mcap", "Storage plugin of the bag (read at configure).",
+                    choices=tuple(sorted(STORAGE_PLUGINS)))
+DURATION = ParamSpec("duration", "double", 0.0,
+                     "Seconds to record after activation; 0 = until SIGINT/SIGTERM.",
+                     lo=0.0, hi=1e9)
+MATCH_TIMEOUT = ParamSpec("match_timeout", "double", 20.0,
+                          "Activation: seconds to wait for a publisher of every required topic "
+                          "and for every subscription to match every publisher.",
+                          lo=0.0, hi=3600.0)
+REQUIRE_TOPICS = ParamSpec("require_topics", "string_array", (),
+                           "Topics that must have a publisher for activation to succeed (each "
+                           "one of topics; read at configure).")
+
+#: The recorder's parameters (the defaults of the first four are the command line's).
+SPECS: tuple[ParamSpec, ...] = (TOPICS, OUT, STORAGE, DURATION, MANAGED, MATCH_TIMEOUT,
+                                REQUIRE_TOPICS)
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
@@ -116,21 +144,27 @@ class RecordNode(LifecycleNode):
         Seconds between graph checks for topics that have no publisher yet.
     **node_kwargs
         Passed to :class:`rclpy.lifecycle.LifecycleNode`.
+
+    Attributes
+    ----------
+    params : pt_ros_common.parameters.NodeParameters
+        The parameters of :data:`SPECS`.
     """
 
     def __init__(self, topics: Sequence[str] = DEFAULT_TOPICS, out: str = "",
                  storage: str = "mcap", duration: float = 0.0, discovery_period: float = 0.2,
                  **node_kwargs: Any) -> None:
-        super().__init__("record_node", **node_kwargs)
-        # The arguments are the parameter defaults; --ros-args -p overrides win.
-        self.topics = list(self.declare_parameter("topics", list(topics)).value)
-        self.out = str(self.declare_parameter("out", out).value)
-        self.storage = str(self.declare_parameter("storage", storage).value)
-        self.duration = float(self.declare_parameter("duration", float(duration)).value)
-        self.managed = bool(self.declare_parameter("managed", False).value)
-        self.match_timeout = float(self.declare_parameter("match_timeout", 20.0).value)
-        self.require = [self.resolve_topic_name(t) for t in
-                        self.declare_parameter("require_topics", [""]).value if t]
+        super().__init__("record_node", **(NODE_OPTIONS | node_kwargs))
+        # the arguments are the parameter defaults; --ros-args -p overrides win
+        defaults = {"topics": tuple(topics), "out": out, "storage": storage,
+                    "duration": float(duration)}
+        self.params = NodeParameters(self, "record_node", specs=[
+            dataclasses.replace(s, default=defaults[s.name]) if s.name in defaults else s
+            for s in SPECS])
+        self.topics: list[str] = []
+        self.out = out
+        self.storage = storage
+        self.require: list[str] = []
         self._discovery_period = discovery_period
         self._writer: BagWriter | None = None
         self._pending: list[str] = []
@@ -148,8 +182,26 @@ class RecordNode(LifecycleNode):
         self.create_timer(1.0, self.health.publish, clock=WALL)
 
     # -------------------------------------------------------------- lifecycle
+    @property
+    def duration(self) -> float:
+        """Seconds to record after activation (0: until stopped)."""
+        return self.get_parameter("duration").value
+
+    @property
+    def match_timeout(self) -> float:
+        """Activation's wait for publishers and matches (s)."""
+        return self.get_parameter("match_timeout").value
+
     @transition
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        try:
+            v = self.params.configure()
+        except BadParameterFile as exc:
+            self.configure_error = str(exc)
+            self.get_logger().error(f"configure failed: {exc}")
+            return FAILURE
+        self.topics, self.out, self.storage = v["topics"], v["out"], v["storage"]
+        self.require = [self.resolve_topic_name(t) for t in v["require_topics"] if t]
         out = self.out or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
         pending = []
         for name in self.topics:
@@ -166,6 +218,7 @@ class RecordNode(LifecycleNode):
                                custom_data={"recorder": "pt_bag.record_node"})
             writer.open()
         except Exception as exc:  # noqa: BLE001 - the transition fails with the reason
+            self.params.unconfigure()
             self.configure_error = f"cannot record into {out}: {exc}"
             self.get_logger().error(f"configure failed: {self.configure_error}")
             return FAILURE
@@ -204,6 +257,7 @@ class RecordNode(LifecycleNode):
     @transition
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._close()
+        self.params.unconfigure()
         self.state_label = "unconfigured"
         return SUCCESS
 
@@ -330,6 +384,28 @@ class RecordNode(LifecycleNode):
             self._pending.append(name)
         self._subs.clear()
 
+    # ------------------------------------------------- run by pt_ros_common.node_main
+    def finished(self) -> bool:
+        """Whether ``duration`` (> 0) has passed since activation: the spin ends."""
+        return (self.duration > 0 and self.active_since is not None
+                and time.monotonic() - self.active_since >= self.duration)
+
+    def drain(self, executor, max_s: float = 60.0) -> None:
+        """Write what is still queued when the recording stops, until 50 ms pass without
+        data (an active recorder only).
+
+        A recorder behind a fast lockstep loop can be seconds behind it (its readers hold up
+        to 200000 samples per topic), so a fixed wait would cut the bag short.
+        """
+        if not self.active:
+            return
+        end = time.monotonic() + max_s
+        idle = 0
+        while idle < 5 and time.monotonic() < end and rclpy.ok(context=self.context):
+            before = self.message_count
+            executor.spin_once(timeout_sec=0.01)
+            idle = idle + 1 if self.message_count == before else 0
+
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     """Parse the non-ROS command-line arguments."""
@@ -348,64 +424,12 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     return parser.parse_args(list(argv))
 
 
-def _drain(node: RecordNode, executor, max_s: float = 60.0) -> None:
-    """Write what is still queued when the recording stops, until 50 ms pass without data.
-
-    A recorder behind a fast lockstep loop can be seconds behind it (its readers hold up to
-    10000 samples per topic), so a fixed wait would cut the bag short.
-    """
-    end = time.monotonic() + max_s
-    idle = 0
-    while idle < 5 and time.monotonic() < end and rclpy.ok(context=node.context):
-        before = node.message_count
-        executor.spin_once(timeout_sec=0.01)
-        idle = idle + 1 if node.message_count == before else 0
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the recorder; return the exit code (0 ok, 1 error)."""
     own, ros = split_ros_args(sys.argv[1:] if argv is None else argv)
     args = parse_args(own)
-    signals.STOP.running()
-    if signals.STOP:
-        return 0
-    use_deep_history()   # a recorder behind a fast loop must not lose its backlog
-    rclpy.init(args=["pt-record", *ros], signal_handler_options=SignalHandlerOptions.NO)
-    node: RecordNode | None = None
-    try:
-        node = RecordNode(args.topics, args.out, args.storage, args.duration)
-        # The C++ events executor: with SingleThreadedExecutor's per-callback cost the
-        # recorder fell behind a 500 Hz lockstep loop (6 topics) on a loaded machine and lost
-        # samples from its readers' queues.
-        executor = EventsExecutor(context=node.context)
-        executor.add_node(node)
-        if node.managed:
-            signals.end_with_parent()   # an interrupted launch may leave no one to stop it
-        elif node.trigger_configure() != SUCCESS:
-            print(f"pt-record: error: {node.configure_error}", file=sys.stderr)
-            return 1
-        else:
-            node.trigger_activate()
-        while not signals.STOP and rclpy.ok(context=node.context):
-            if (node.duration > 0 and node.active_since is not None
-                    and time.monotonic() - node.active_since >= node.duration):
-                break
-            executor.spin_once(timeout_sec=0.05)
-        if node.active:
-            _drain(node, executor)
-        return 0
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    except Exception as exc:  # noqa: BLE001 - report, close the bag, exit non-zero
-        print(f"pt-record: error: {exc}", file=sys.stderr)
-        return 1
-    finally:
-        if node is not None:
-            if node.state_label != "finalized" and rclpy.ok():
-                node.trigger_shutdown()
-            node.destroy_node()
-        rclpy.try_shutdown()
-        signals.ignore_from_now_on()
+    return run_node(lambda: RecordNode(args.topics, args.out, args.storage, args.duration),
+                    ["pt-record", *ros], tool="pt-record")
 
 
 if __name__ == "__main__":

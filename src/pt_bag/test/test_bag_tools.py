@@ -336,6 +336,17 @@ def test_record_sqlite3_with_namespace_param_override_and_duration(
     assert set(YAML(typ="safe").load(qos_text)[0]) == QOS_KEYS
 
 
+def test_record_refuses_a_bad_parameter_with_its_rule(procs: Procs, tmp_path: Path) -> None:
+    """``pt-record`` with a value that breaks its rule: exit 1, the rule on stderr, no bag."""
+    bag = tmp_path / "bag"
+    rc, out, err = procs.finish(procs.module("pt_bag.record_node", "--out", bag,
+                                             "--ros-args", "-p", "duration:=-1.0"))
+    assert rc == 1, (out, err)
+    assert "pt-record: error: record_node: invalid parameter(s): record_node.duration: " \
+        "must lie in [0, 1e+09], got -1.0" in err, err
+    assert not bag.exists()
+
+
 def test_export_csv(procs: Procs, tmp_path: Path) -> None:
     bag = tmp_path / "syn"
     write_synthetic_bag(bag, n=200, extras=True)

@@ -38,7 +38,7 @@ def test_activation_waits_for_the_required_topics_and_names_a_missing_one(tmp_pa
                 rec.configure_error
             other = rclpy.create_node("publisher", context=ctx)
             other.create_publisher(Float64MultiArray, "/a", DATA_QOS)
-            rec.match_timeout = 10.0
+            assert rec.set_parameters([Parameter("match_timeout", value=10.0)])[0].successful
             assert rec.trigger_activate() == SUCCESS
             assert list(rec._subs) == ["/a"]      # /b has no publisher and is not required
             rec.trigger_shutdown()

@@ -14,7 +14,9 @@ node refuses a transition or does not answer within ``timeout`` seconds; its rea
 that node's own log.  ``pt_control.launch.py`` starts it, so that a recorder is active
 before the plant starts its episode, and ends the launch when it exits with 1.
 With ``-p linger:=true`` (the launch file's choice) it leaves the graph after the bring-up
-and exits only on SIGINT / SIGTERM, with the rest of the launch.
+and exits only on SIGINT / SIGTERM, with the rest of the launch.  Its parameters are
+:data:`SPECS` (a value that breaks its rule: exit 1 with the rule).  It is a plain node, not
+a lifecycle one: it starts in :func:`pt_ros_common.node_main.run_ros`, like every node.
 """
 
 from __future__ import annotations
@@ -28,14 +30,33 @@ import rclpy  # noqa: E402
 from lifecycle_msgs.msg import Transition  # noqa: E402
 from lifecycle_msgs.srv import ChangeState  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.signals import SignalHandlerOptions  # noqa: E402
 
+from pt_core.params import ParamSpec  # noqa: E402
+from pt_ros_common.node_main import run_ros  # noqa: E402
+from pt_ros_common.parameters import NODE_OPTIONS, BadParameterFile, NodeParameters  # noqa: E402
 from pt_ros_common.services import ready_and_settled  # noqa: E402
 
-__all__ = ["main", "bring_up"]
+__all__ = ["SPECS", "main", "bring_up"]
 
 STEPS = (("configure", Transition.TRANSITION_CONFIGURE, "inactive"),
          ("activate", Transition.TRANSITION_ACTIVATE, "active"))
+
+
+#: The manager's parameters (read once, at start-up).
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("configure", "string_array", (),
+              "Nodes to configure, in this order (names resolve in the manager's namespace).",
+              read_only=True),
+    ParamSpec("activate", "string_array", (),
+              "Nodes to activate, in this order, once every node of configure is inactive.",
+              read_only=True),
+    ParamSpec("timeout", "double", 60.0,
+              "Seconds for the change_state services to be offered, and for each node to "
+              "answer each transition.", read_only=True, lo=0.0, hi=86400.0),
+    ParamSpec("linger", "bool", False,
+              "After the bring-up: false = exit 0; true = leave the graph and exit only on "
+              "SIGINT / SIGTERM (a launch child that ends with the launch).", read_only=True),
+)
 
 
 class Refused(RuntimeError):
@@ -90,23 +111,19 @@ def bring_up(node, executor, configure: list[str], activate: list[str], timeout:
 
 def main(argv=None) -> int:
     """Entry point (``ros2 run pt_bringup lifecycle_manager``)."""
-    signals.STOP.running()
-    if signals.STOP:
-        return 0
-    rclpy.init(args=sys.argv if argv is None else argv,
-               signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node("lifecycle_manager")
+    return run_ros(_manage, argv)
+
+
+def _manage() -> int:
+    node = rclpy.create_node("lifecycle_manager", **NODE_OPTIONS)
     signals.end_with_parent()
     try:
-        configure = list(node.declare_parameter("configure", [""]).value)
-        activate = list(node.declare_parameter("activate", [""]).value)
-        timeout = float(node.declare_parameter("timeout", 60.0).value)
+        params = NodeParameters(node, "lifecycle_manager", specs=SPECS).configure()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        linger = bool(node.declare_parameter("linger", False).value)
-        bring_up(node, executor, [n for n in configure if n], [n for n in activate if n],
-                 timeout)
-        if linger:
+        bring_up(node, executor, [n for n in params["configure"] if n],
+                 [n for n in params["activate"] if n], params["timeout"])
+        if params["linger"]:
             # leave the graph, then wait for the stop signal: a launch child that ends with
             # the launch, never on its own at the moment the launch signals it (CPython's
             # Popen.send_signal reaps a child that has just exited, and asyncio then reports
@@ -116,15 +133,13 @@ def main(argv=None) -> int:
             while not signals.STOP:
                 time.sleep(0.1)
         return 0
-    except Refused as exc:
+    except (Refused, BadParameterFile) as exc:
         node.get_logger().error(str(exc))
         print(f"lifecycle_manager: error: {exc}", file=sys.stderr)
         return 1
     finally:
         if rclpy.ok():
             node.destroy_node()
-            rclpy.try_shutdown()
-        signals.ignore_from_now_on()
 
 
 if __name__ == "__main__":

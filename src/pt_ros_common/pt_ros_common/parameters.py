@@ -16,6 +16,10 @@ for the controller only the selected law's, and the deployment ones of
 * **post-set applies** (``add_post_set_parameters_callback``): the accepted values are
   rebuilt into the node's pt_core object and handed to ``on_change``.
 
+A node outside the loop (the recorder, the lifecycle manager) passes its own ``specs``
+instead: exactly those parameters are declared, with the same descriptors, rules and
+refusals, and its values are the specs' checked values (no order, no pt_core builder).
+
 Nothing here reads private rclpy attributes: the start-up overrides are found by creating
 the node with ``automatically_declare_parameters_from_overrides=True``
 (:data:`NODE_OPTIONS`) and re-declaring each one with its descriptor.
@@ -49,6 +53,10 @@ _TYPES = {
     "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY,
     "string_array": ParameterType.PARAMETER_STRING_ARRAY,
 }
+
+
+_ARRAY_TYPES = {"double_array": Parameter.Type.DOUBLE_ARRAY,
+                "string_array": Parameter.Type.STRING_ARRAY}
 
 
 class BadParameterFile(RuntimeError):
@@ -95,12 +103,19 @@ class NodeParameters:
     ----------
     node : rclpy.node.Node
         The node, created with :data:`NODE_OPTIONS`.
-    role : {"plant", "observer", "controller"}
-        The node's role in the loop: whose specs to declare (:func:`pt_core.nodes.node_specs`).
+    role : str
+        The node's role in the loop (``"plant"``, ``"observer"``, ``"controller"`` ...): whose
+        specs to declare (:func:`pt_core.nodes.node_specs`); with ``specs``, the name that
+        refusals are given under.
     builder : callable
-        ``builder(values) -> object``; raises ValueError on a bad combination.
+        ``builder(values) -> object``; raises ValueError on a bad combination (default with
+        ``specs``: the values themselves).
     on_change : callable
         ``on_change(values, built)`` after an accepted change, once configured.
+    specs : sequence of ParamSpec, optional
+        The parameters of a node outside the loop: only these are declared (none of
+        pt_core's, none of the deployment ones but those it lists), and its values are
+        checked one by one.
 
     Attributes
     ----------
@@ -112,12 +127,15 @@ class NodeParameters:
         The values of :mod:`pt_ros_common.deployment`'s parameters.
     """
 
-    def __init__(self, node: Node, role: str, builder: Callable[[Mapping[str, Any]], Any],
-                 on_change: Callable[[dict, Any], None]) -> None:
+    def __init__(self, node: Node, role: str,
+                 builder: Optional[Callable[[Mapping[str, Any]], Any]] = None,
+                 on_change: Optional[Callable[[dict, Any], None]] = None,
+                 specs: Optional[Sequence[ParamSpec]] = None) -> None:
         self._node = node
         self._role = role
-        self._builder = builder
-        self._on_change = on_change
+        self._builder = builder or dict
+        self._on_change = on_change or (lambda values, built: None)
+        self._own = tuple(specs) if specs is not None else None
         self._declaring = True
         self.configured = False
         self.errors: dict[str, str] = {}
@@ -129,9 +147,13 @@ class NodeParameters:
                      for name in node.list_parameters([], 0).names if not is_ros_own(name)}
         for name in overrides:
             node.undeclare_parameter(name)
-        n = self._declare(ORDER, overrides)
-        law = self._declare(law_parameter(), overrides, n) if role == "controller" else None
-        self.specs: tuple[ParamSpec, ...] = node_specs(role, law) + DEPLOYMENT_SPECS
+        n = law = None
+        if self._own is None:
+            n = self._declare(ORDER, overrides)
+            law = self._declare(law_parameter(), overrides, n) if role == "controller" else None
+            self.specs: tuple[ParamSpec, ...] = node_specs(role, law) + DEPLOYMENT_SPECS
+        else:
+            self.specs = self._own
         for spec in self.specs:
             if not node.has_parameter(spec.name):
                 self._declare(spec, overrides, n)
@@ -140,7 +162,8 @@ class NodeParameters:
             self.errors["(unknown)"] = (f"unknown parameter(s) {unknown} for {role}"
                                         + (f" with law {law!r}" if law else "")
                                         + " (see README, 'Parameters')")
-        self.deployment = {s.name: node.get_parameter(s.name).value for s in DEPLOYMENT_SPECS}
+        self.deployment = {s.name: node.get_parameter(s.name).value for s in DEPLOYMENT_SPECS
+                           if s in self.specs}
         self._declaring = False
 
     def _declare(self, spec: ParamSpec, overrides: Mapping[str, Any],
@@ -155,14 +178,14 @@ class NodeParameters:
                 self.errors[spec.name] = f"{self._role}.{exc}"
         value = _as_value(spec, value)
         desc = descriptor_of(spec)
-        if spec.value_type == "double_array" and not value:
+        if spec.value_type in _ARRAY_TYPES and not value:
             # rclpy types an empty list as a byte array: declare by type, then set [] (with
             # a writable copy of the descriptor: rclpy keeps the object it is given)
             writable = descriptor_of(spec)
             writable.read_only = False
-            self._node.declare_parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, writable,
-                                         ignore_override=True)
-            self._node.set_parameters([Parameter(spec.name, Parameter.Type.DOUBLE_ARRAY, [])])
+            kind = _ARRAY_TYPES[spec.value_type]
+            self._node.declare_parameter(spec.name, kind, writable, ignore_override=True)
+            self._node.set_parameters([Parameter(spec.name, kind, [])])
             if desc.read_only:
                 self._node.set_descriptor(spec.name, desc)
         else:
@@ -200,6 +223,9 @@ class NodeParameters:
 
     def _resolve(self, raw: Mapping[str, Any]) -> dict[str, Any]:
         spec = {s.name: s for s in self.specs}
+        if self._own is not None:
+            return {k: spec[k].check(_as_value(spec[k], v), strict=True,
+                                     where=f"{self._role}.{k}") for k, v in raw.items()}
         model = {k: _as_value(spec[k], v) for k, v in raw.items()
                  if k in spec and spec[k] not in DEPLOYMENT_SPECS}
         return resolve_params(self._role, model)
@@ -218,7 +244,7 @@ class NodeParameters:
             return SetParametersResult(successful=True)
         specs = {s.name: s for s in self.specs}
         try:
-            n = self._node.get_parameter("order").value
+            n = self._node.get_parameter("order").value if self._own is None else None
             for p in params:
                 if p.name in specs:
                     specs[p.name].check(_as_value(specs[p.name], p.value)
