@@ -13,8 +13,9 @@ robot with a ``joint_state_broadcaster`` and a forward command controller offers
   ``commands:non_finite``), its layout is ignored, and the latest valid command is held until
   the next one (0 before the first).  u = effort / J (n = 2) or the velocity (n = 1).
 
-:class:`JointInterface` holds this; :class:`pt_plant_sim.plant_node.PlantNode` calls it at its
-few ``joint_io`` hooks.  Only in real time (``lockstep: false``, a rule of pt_core).
+:class:`JointInterface` holds this, with the protocol of
+:class:`pt_plant_sim.canonical_mode.PlantInterface` that :class:`pt_plant_sim.plant_node.PlantNode`
+calls.  Only in real time (``lockstep: false``, a rule of pt_core).
 """
 
 from __future__ import annotations
@@ -52,6 +53,9 @@ class JointInterface:
         self.commands = 0
         self.start_ns: Optional[int] = None
 
+    def reset(self) -> None:
+        """A new episode: its first sample sets the stamps' origin again."""
+
     def ready(self) -> bool:
         """A commanding publisher and a joint_states reader, all matched (else wait)."""
         node = self.node
@@ -59,13 +63,13 @@ class JointInterface:
         readers = node.count_subscribers(self.pub.topic_name)
         return commands > 0 and readers > 0 and self.pub.get_subscription_count() >= readers
 
-    def held_control(self) -> float:
+    def held_control(self, now: float) -> float:
         """u of the latest valid command (held, as a forward command controller does)."""
         return self.command.get()
 
     def publish_sample(self, u: Optional[float] = None) -> None:
         """``joint_states`` of sample k (stamped start + t_k; the effort of ``u``, the command
-        held from this sample on, default the last one applied), then the plant's status.
+        held from this sample on, default the last one applied).
         """
         node = self.node
         if node.k == 0 or self.start_ns is None:
@@ -75,7 +79,6 @@ class JointInterface:
         msg = JointState(name=self.map.joints, position=pos, velocity=vel, effort=eff)
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         self.pub.publish(msg)
-        node.pub_status.publish(node.t, [float(node.k), float(node.done), node.u, 0.0])
 
     def _on_commands(self, msg: Float64MultiArray) -> None:
         try:

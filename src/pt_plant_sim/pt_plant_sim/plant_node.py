@@ -38,9 +38,12 @@ subscribes).  When the episode ends (``duration``)
 the plant publishes its last sample once, says so on ``~/status`` (done = 1)
 and ``/diagnostics``, and stays silent until a reset.
 
+The topics are an interface object's (:mod:`pt_plant_sim.canonical_mode`, the protocol
+``PlantInterface``): ``interface: canonical`` (the default) has the ones above;
 ``interface: joint`` makes the plant a ros2_control robot of one joint instead
 (``joint_states`` out, ``<controller_name>/commands`` in; no ``state``, ``output``,
-``control``, ``/clock``): :mod:`pt_plant_sim.joint_mode`, called at the ``joint_io`` hooks.
+``control``, ``/clock``): :mod:`pt_plant_sim.joint_mode`.  When an episode may start is
+:class:`pt_plant_sim.start_gate.StartGate`'s.
 
 ``/diagnostics`` also reports the loop latency (``latency.*``: from publishing
 sample k to the arrival of the first control stamped t_k) and, in real time,
@@ -58,27 +61,22 @@ from typing import Optional  # noqa: E402
 
 import numpy as np  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
-from rclpy.time import Time  # noqa: E402
-from rosgraph_msgs.msg import Clock as ClockMsg  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.config import build_plant  # noqa: E402
 from pt_core.joint import check_plant_interface  # noqa: E402
 from pt_core.simulate import sample_index, sample_time  # noqa: E402
+from pt_plant_sim.canonical_mode import CanonicalInterface  # noqa: E402
 from pt_plant_sim.joint_mode import JointInterface  # noqa: E402
 from pt_ros_common.health import DurationHistogram, TimerStats  # noqa: E402
 from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
-from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
-from pt_ros_common.qos import DATA_QOS, STATUS_QOS, data_qos, input_qos  # noqa: E402
+from pt_ros_common.qos import STATUS_QOS  # noqa: E402
 from pt_ros_common.realtime import Latest, WallClockSync  # noqa: E402
 
 STATUS_LABELS = ["t", "k", "done", "u", "stale"]
 SENT_RING = 256   # publish times of the last samples, for the loop latency
-#: How long an episode waits for the graph's subscribers to be matched before it starts anyway
-#: (a subscriber with an incompatible QoS or type is never matched).
-MATCH_WAIT_S = 5.0
 #: Real time: a tick later than this is a clock jump (suspend, debugger), not load: the plant
 #: re-phases its wall clock instead of integrating the whole gap.
 MAX_CATCH_UP_S = 1.0
@@ -92,7 +90,7 @@ class PlantNode(ManagedNode):
         self.timing: Optional[TimerStats] = None
         self.latency = DurationHistogram()
         self.work = DurationHistogram()   # real time: from a tick's wake-up to its end
-        self.joint_io = None   # interface: joint (pt_plant_sim.joint_mode.JointInterface)
+        self.io = None   # the topics: CanonicalInterface or JointInterface (setup)
         # real time: the episode's state is shared by the clock's thread (ticks) and the
         # executor's (reset, parameters, diagnostics); the newest control comes through
         # ``held`` as one (u, monotonic time received) pair
@@ -107,22 +105,11 @@ class PlantNode(ManagedNode):
         self.dt = 1.0 / self.rate
         self.lockstep = v["lockstep"]
         self.n = v["order"]
-        qos = data_qos(self.params.deployment["qos.reliability"])
         self.pub_status = self.managed_publisher("~/status", STATUS_LABELS, STATUS_QOS,
                                                  watch=False)
-        self.pub_applied = None
-        if not self._setup_joint_interface(v):   # else joint_states and commands (below)
-            self.pub_state = self.managed_publisher("state", field_labels("x", self.n), qos)
-            self.pub_output = self.managed_publisher("output", ["t", "y"], qos)
-            if not self.lockstep:
-                self.pub_applied = self.managed_publisher("applied_control", ["t", "u"], qos)
-            self.pub_clock = (self.managed("lifecycle_publisher",
-                                           self.create_lifecycle_publisher(
-                                               ClockMsg, "/clock", DATA_QOS))
-                              if v["publish_clock"] else None)
-            self.managed_input("control", self._on_control,
-                               input_qos(self.params.deployment["qos.reliability"],
-                                         self.lockstep))
+        jmap = check_plant_interface(v)
+        # interface: joint's time is the ROS clock, as a robot's: no /clock
+        self.io = CanonicalInterface(self) if jmap is None else JointInterface(self, jmap)
         self.managed("service", self.create_service(Trigger, "~/reset", self._on_reset))
         self.armed = v["autostart"]
         self.timing = TimerStats(self.dt)
@@ -158,15 +145,14 @@ class PlantNode(ManagedNode):
         self.work.reset()
         self.latency.reset()
         self.sync.reset()
+        self.io.reset()
         self._sent: list = [(None, 0.0)] * SENT_RING   # (k, monotonic time of publishing k)
         self._answered = -1                             # last k whose first control came
         self.health.set_state(DiagnosticStatus.OK, "running")   # a new episode clears errors
         self.started = False
-        self._match_wait_since: Optional[float] = None
         self.done = False
         self.final_sent = False
         self.last_publish = -1e9
-        self.output_first = False
         duration = self.params.values["duration"]
         self.last_k: Optional[int] = sample_index(duration, self.rate) if duration > 0 else None
 
@@ -193,34 +179,14 @@ class PlantNode(ManagedNode):
 
     def _publish_sample(self, applied: Optional[float] = None,
                         stale: Optional[bool] = None) -> None:
-        """Publish sample k; ``applied`` (real time): the control held from it on.  The status
-        says the control of the period that ended at k, and whether it was stale (``stale``,
-        default the current state).
+        """Publish sample k through the interface; ``applied`` (real time): the control held
+        from it on.  Then the status: the control of the period that ended at k, and whether
+        it was stale (``stale``, default the current state).
         """
-        if self.joint_io is not None:   # ros2_control joint mode
-            self._sent[self.k % SENT_RING] = (self.k, time.monotonic())
-            self.joint_io.publish_sample(applied)
-            self.last_publish = time.monotonic()
-            return
-        t = self.t
-        # the topic the loop waits for goes first (state, or output when only an observer
-        # listens, see _ready), after applied_control only, which its reader takes before
-        # the sample it is of: the others are then off the loop's critical path
-        y = self.plant.output(self.x, self.k, t)
-        x = self.x.tolist()
         self._sent[self.k % SENT_RING] = (self.k, time.monotonic())
-        if applied is not None and self.pub_applied.has_subscribers():
-            self.pub_applied.publish(t, [applied])
-        if self.output_first:
-            self.pub_output.publish(t, [y])
-            self.pub_state.publish(t, x)
-        else:
-            self.pub_state.publish(t, x)
-            self.pub_output.publish(t, [y])
-        if self.pub_clock is not None and self.pub_clock.get_subscription_count():
-            self.pub_clock.publish(ClockMsg(clock=Time(nanoseconds=round(t * 1e9)).to_msg()))
+        self.io.publish_sample(applied)
         stale = self.stale if stale is None else stale
-        self.pub_status.publish(t, [float(self.k), float(self.done), self.u, float(stale)])
+        self.pub_status.publish(self.t, [float(self.k), float(self.done), self.u, float(stale)])
         self.last_publish = time.monotonic()
 
     def _advance(self, u: float) -> None:
@@ -238,58 +204,9 @@ class PlantNode(ManagedNode):
         if self.last_k is not None and self.k >= self.last_k:
             self._finish("duration reached")
 
-    def _all_matched(self) -> bool:
-        """Every subscriber of the plant's topics that the graph shows is matched."""
-        pubs = [(self.pub_state.publisher, "state"), (self.pub_output.publisher, "output"),
-                (self.pub_status.publisher, "~/status")]
-        if self.pub_clock is not None:
-            pubs.append((self.pub_clock, "/clock"))
-        if self.pub_applied is not None:
-            pubs.append((self.pub_applied.publisher, "applied_control"))
-        return all(p.get_subscription_count() >= self.count_subscribers(
-            self.resolve_topic_name(name)) for p, name in pubs)
-
-    def _awaited_node_subscribed(self) -> bool:
-        """``wait_for_node``: that node is on the graph as a subscriber of ``state`` or
-        ``output`` (its endpoints are then counted by :meth:`_all_matched`, which waits for
-        every counted one to be matched).
-        """
-        wanted = self.params.values["wait_for_node"]
-        if not wanted:
-            return True
-        for topic in ("state", "output"):
-            for info in self.get_subscriptions_info_by_topic(self.resolve_topic_name(topic)):
-                ns = info.node_namespace.rstrip("/")
-                if f"{ns}/{info.node_name}" == wanted:
-                    return True
-        return False
-
     def _ready(self) -> bool:
-        """Whether the episode may start: armed, a controller and a consumer on the graph,
-        and every subscriber matched (or :data:`MATCH_WAIT_S` waited for that).
-        """
-        if not self.armed:
-            return False
-        if self.joint_io is not None:   # ros2_control joint mode
-            return self.joint_io.ready()
-        n_state = self.count_subscribers(self.resolve_topic_name("state"))
-        self.output_first = n_state == 0   # output feedback only: an observer waits for y
-        consumers = n_state + self.count_subscribers(self.resolve_topic_name("output"))
-        if not (self.count_publishers(self.resolve_topic_name("control")) > 0 and consumers):
-            self._match_wait_since = None
-            return False
-        if not self._awaited_node_subscribed():
-            return False
-        if self._all_matched():
-            return True
-        now = time.monotonic()
-        if self._match_wait_since is None:
-            self._match_wait_since = now
-        if now - self._match_wait_since < MATCH_WAIT_S:
-            return False
-        self.health.event("unmatched_subscribers", f"a subscriber of the plant's topics was "
-                          f"not matched within {MATCH_WAIT_S} s (QoS or type?); starting")
-        return True
+        """Whether the episode may start: armed, and the interface's peers there."""
+        return self.armed and self.io.ready()
 
     def _watchdog(self) -> None:
         """Lockstep: start when a consumer is there, re-publish a sample nobody answered."""
@@ -326,7 +243,7 @@ class PlantNode(ManagedNode):
             if not self._keep_wall_time(now):
                 return
             was_stale = self.stale   # of the period that ends here, as the status says
-            u = self._held_control(now)
+            u = self.io.held_control(now)
             self._publish_sample(u, was_stale)
             self._advance(u)
             self.work.add(time.monotonic() - now)
@@ -354,27 +271,6 @@ class PlantNode(ManagedNode):
             if self.done:
                 return False
         return True
-
-    def _held_control(self, now: float) -> float:
-        """Real time: the latest control, or stale_control once it is too old."""
-        if self.joint_io is not None:   # ros2_control joint mode: the held command
-            return self.joint_io.held_control()
-        v = self.params.values
-        timeout = v["control_timeout"]
-        u, received = self.held.get()
-        if timeout > 0.0 and now - max(received, self._timeout_from) > timeout:
-            if not self.stale:
-                self.stale = True
-                self.health.set_state(DiagnosticStatus.WARN, f"control older than {timeout} s:"
-                                                             f" applying {v['stale_control']}")
-            self.health.event("stale_control", f"no control for > {timeout} s "
-                                               f"({v['stale_control']})")
-            return u if v["stale_control"] == "hold" else 0.0
-        if self.stale:
-            self.stale = False
-            self.health.set_state(DiagnosticStatus.OK, "running")
-            self.health.event("control_fresh", "control fresh again")
-        return u
 
     def _on_control(self, msg: Float64MultiArray) -> None:
         res = self.health.accept(msg, ["t", "u"], "control")
@@ -415,25 +311,13 @@ class PlantNode(ManagedNode):
         work = [] if self.lockstep or not self.work.count else [
             (f"timer.work_{k}", f"{v:.6g}") for k, v in self.work.summary_ms().items()]
         return now + self.timing.values() + work + self._latency_values() + wall + \
-            (self.joint_io.diagnostics() if self.joint_io else [])
+            self.io.diagnostics()
 
     def _latency_values(self):
         if not self.latency.count:
             return []
         return [("latency.samples", self.latency.count)] + [
             (f"latency.{k}", f"{v:.6g}") for k, v in self.latency.summary_ms().items()]
-
-
-    # -- ros2_control joint mode (interface: joint; pt_plant_sim.joint_mode) ------------------
-    def _setup_joint_interface(self, v: dict) -> bool:
-        """Create the joint interface when ``interface: joint``; whether it did."""
-        self.joint_io = None
-        jmap = check_plant_interface(v)
-        if jmap is None:
-            return False
-        self.pub_clock = None   # the joint mode's time is the ROS clock, as a robot's
-        self.joint_io = JointInterface(self, jmap)
-        return True
 
 
 def main(argv=None) -> int:
