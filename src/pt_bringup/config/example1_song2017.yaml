@@ -1,5 +1,7 @@
 # Example 1 baseline: the linear prescribed-time law of Song et al. (2017) as quoted in the paper,
-# tp = 6.2 s, k1 = k2 = 0.6, k = 1, x0 = [-1, 0, 1]; v^-4 reading (see README, errata 7).
+# tp = 6.2 s, k1 = k2 = 0.6, k = 1, x0 = [-1, 0, 1]. song2017.reading: corrected reads the
+# factor printed as v^4 before (k1 w1' + k2 w1'') as v^-4, which gives the closed loop
+# s' = -k mu0 s (s = w1'' + k2 w1' + k1 w1); printed keeps v^4, a very stiff law.
 /**:
   ros__parameters:
     order: 3

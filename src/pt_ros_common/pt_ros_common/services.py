@@ -3,10 +3,10 @@
 ``Client.service_is_ready()`` says that the *client* has matched the server's request
 reader and response writer.  The server's response writer matches the client's response
 reader on its own, in its own process, which on a loaded machine can take seconds longer;
-Fast DDS's server waits 100 ms for that match when it answers, and then drops the answer
-(measured in CI at load ~8: a ``~/reset`` that the plant carried out and whose answer never
-came, a 20 s timeout).  A caller therefore waits :data:`SETTLE_S` after the client first
-became ready, once per client, before its first call: :func:`ready_and_settled`.
+Fast DDS's server waits 100 ms for that match when it answers, and then drops the answer: the
+call is carried out and the caller never hears of it (docs/RELIABILITY.md).  A caller
+therefore waits :data:`SETTLE_S` after the client first became ready, once per client, before
+its first call: :func:`ready_and_settled`.
 """
 
 from __future__ import annotations
