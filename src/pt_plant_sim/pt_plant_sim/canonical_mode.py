@@ -1,4 +1,4 @@
-"""The plant's own topics (``interface: canonical``, the default): the wire convention of the loop.
+"""The plant's own topics (``interface: state``, the default): the wire convention of the loop.
 
 ``state`` ("t,x1..xn"), ``output`` ("t,y"), in real time ``applied_control`` ("t,u"), and
 ``/clock`` (the sample time, for ``use_sim_time``) out; ``control`` ("t,u") in.

@@ -39,7 +39,7 @@ the plant publishes its last sample once, says so on ``~/status`` (done = 1)
 and ``/diagnostics``, and stays silent until a reset.
 
 The topics are an interface object's (:mod:`pt_plant_sim.canonical_mode`, the protocol
-``PlantInterface``): ``interface: canonical`` (the default) has the ones above;
+``PlantInterface``): ``interface: state`` (the default) has the ones above;
 ``interface: joint`` makes the plant a ros2_control robot of one joint instead
 (``joint_states`` out, ``<controller_name>/commands`` in; no ``state``, ``output``,
 ``control``, ``/clock``): :mod:`pt_plant_sim.joint_mode`.  When an episode may start is
