@@ -52,11 +52,11 @@ def graph():
 
 def test_bring_up_configures_then_activates_in_order(graph):
     ctx, executor, manager = graph
-    a, b = _Managed("a", ctx), _Managed("b", ctx)
+    a, b = _Managed("managed_a", ctx), _Managed("managed_b", ctx)
     try:
         for node in (a, b):
             executor.add_node(node)
-        bring_up(manager, executor, ["a", "b"], ["b"], 20.0)
+        bring_up(manager, executor, ["managed_a", "managed_b"], ["managed_b"], 20.0)
         assert a.seen == ["configure"] and b.seen == ["configure", "activate"]
         assert not list(manager.clients)   # its clients are gone
     finally:
