@@ -175,6 +175,7 @@ class RecordNode(LifecycleNode):
         self._timer: Any = None
         self.active = False
         self.active_since: float | None = None
+        self._ends_at: float | None = None
         self.configure_error = ""
         self.state_label = "unconfigured"
         refuse_bad_transitions(self)
@@ -244,6 +245,8 @@ class RecordNode(LifecycleNode):
         self._wait_matched(end)
         self.active = True
         self.active_since = time.monotonic()
+        duration = self.duration
+        self._ends_at = self.active_since + duration if duration > 0 else None
         self.state_label = "active"
         return SUCCESS
 
@@ -386,9 +389,10 @@ class RecordNode(LifecycleNode):
 
     # ------------------------------------------------- run by pt_ros_common.node_main
     def finished(self) -> bool:
-        """Whether ``duration`` (> 0) has passed since activation: the spin ends."""
-        return (self.duration > 0 and self.active_since is not None
-                and time.monotonic() - self.active_since >= self.duration)
+        """Whether ``duration`` (> 0, as it was at activation) has passed since activation:
+        the spin ends.  Asked between callbacks: cheap.
+        """
+        return self._ends_at is not None and time.monotonic() >= self._ends_at
 
     def drain(self, executor, max_s: float = 60.0) -> None:
         """Write what is still queued when the recording stops, until 50 ms pass without

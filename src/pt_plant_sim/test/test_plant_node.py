@@ -8,8 +8,8 @@ def test_node_interface():
     check_node_interface(PlantNode, "plant", ("-p", "autostart:=false"))
 
 
-def _topics(node, kind):
-    of = (node.get_publisher_names_and_types_by_node if kind == "pub"
+def _topics(node, direction):
+    of = (node.get_publisher_names_and_types_by_node if direction == "pub"
           else node.get_subscriber_names_and_types_by_node)
     return {name for name, _ in of("plant", "/")}
 
@@ -32,7 +32,7 @@ def test_each_interface_offers_its_own_topics():
              (("-p", "interface:=joint", "-p", "lockstep:=false", "-p", "order:=2"),
               JointInterface, {"/joint_states", "/plant/status"},
               {"/effort_controller/commands"})]
-    for args, kind, pubs, subs in cases:
+    for args, interface_class, pubs, subs in cases:
         with reserve_domain() as res:
             rclpy.init(args=["plant", "--ros-args", "-p", "autostart:=false", *args],
                        domain_id=res.domain)
@@ -40,7 +40,7 @@ def test_each_interface_offers_its_own_topics():
                 node = PlantNode()
                 try:
                     assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
-                    assert isinstance(node.io, kind)
+                    assert isinstance(node.io, interface_class)
                     for member in ("reset", "publish_sample", "ready", "held_control",
                                    "diagnostics"):
                         assert callable(getattr(node.io, member)), member

@@ -183,9 +183,9 @@ class NodeParameters:
             # a writable copy of the descriptor: rclpy keeps the object it is given)
             writable = descriptor_of(spec)
             writable.read_only = False
-            kind = _ARRAY_TYPES[spec.value_type]
-            self._node.declare_parameter(spec.name, kind, writable, ignore_override=True)
-            self._node.set_parameters([Parameter(spec.name, kind, [])])
+            array_type = _ARRAY_TYPES[spec.value_type]
+            self._node.declare_parameter(spec.name, array_type, writable, ignore_override=True)
+            self._node.set_parameters([Parameter(spec.name, array_type, [])])
             if desc.read_only:
                 self._node.set_descriptor(spec.name, desc)
         else:
