@@ -2,7 +2,8 @@
 pytest suite (lint test included) and ``colcon test-result`` reports what it found.
 
 One small package here (pt_ros_common, 26 tests, 13 s measured); the whole workspace is
-``cd ros2_ws && colcon test && colcon test-result --verbose`` (docs/usage.md, "Tests and benchmarks").  And the
+``cd ros2_ws && colcon test && colcon test-result --verbose`` (docs/usage.md, "Tests and
+benchmarks").  And the
 install tree's ``setup.bash`` (colcon-bash), sourced the way a ROS user sources a workspace.
 """
 

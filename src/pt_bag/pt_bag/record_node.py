@@ -397,21 +397,25 @@ class RecordNode(LifecycleNode):
         """
         return self._ends_at is not None and time.monotonic() >= self._ends_at
 
-    def drain(self, executor, max_s: float = 60.0) -> None:
-        """Write what is still queued when the recording stops, until 50 ms pass without
-        data (an active recorder only).
+    def drain(self, executor, max_s: float = 60.0, quiet_s: float = 0.3) -> None:
+        """Write what is still queued when the recording stops, until ``quiet_s`` pass
+        without data (an active recorder only).
 
         A recorder behind a fast lockstep loop can be seconds behind it (its readers hold up
-        to 200000 samples per topic), so a fixed wait would cut the bag short.
+        to 200000 samples per topic), so a fixed wait would cut the bag short; and a sample
+        it lost comes again with its writer's next announcement (every 0.1 s with
+        pt_control's DDS profile) while the writer waits for it at shutdown.
         """
         if not self.active:
             return
         end = time.monotonic() + max_s
-        idle = 0
-        while idle < 5 and time.monotonic() < end and rclpy.ok(context=self.context):
+        last = time.monotonic()
+        while time.monotonic() - last < quiet_s and time.monotonic() < end \
+                and rclpy.ok(context=self.context):
             before = self.message_count
             executor.spin_once(timeout_sec=0.01)
-            idle = idle + 1 if self.message_count == before else 0
+            if self.message_count != before:
+                last = time.monotonic()
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:

@@ -80,7 +80,7 @@ class ParamSpec:
 
     # -- the rule ---------------------------------------------------------------------
     def range_text(self) -> str:
-        """The range as written in messages and docs/parameters.md (``"(0, 1e+06]"``, ``"[1, 20]"``)."""
+        """The range as written in messages and the docs: ``"(0, 1e+06]"``, ``"[1, 20]"``."""
         if self.lo is None and self.hi is None:
             return ""
         fmt = (lambda v: f"{int(v)}") if self.value_type == "int" else (lambda v: f"{v:g}")

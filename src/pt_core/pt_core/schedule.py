@@ -36,7 +36,8 @@ PHASE_NAMES = {PHASE_PRESCRIBED: "prescribed_time", PHASE_POST: "post_tp",
 #: Largest mu ever used when no freeze is configured (tp - t >= 1e-9 s).
 MU_HARD_CAP = 1e9
 
-GUARD_DOC = "Guard of the sampled loop near the singular time (docs/usage.md, 'The singular gain'): "
+GUARD_DOC = ("Guard of the sampled loop near the singular time (docs/usage.md, 'The singular "
+             "gain'): ")
 TP = ParamSpec("tp", "double", 6.0, "Prescribed time tp (s since the episode start).",
                lo=0.0, lo_open=True, hi=1e9)
 

@@ -47,6 +47,9 @@ class PlantInterface(Protocol):
     def held_control(self, now: float) -> float:
         """Real time: the control to apply over the period that starts at this tick."""
 
+    def caught_up_control(self) -> float:
+        """Real time: the control held over the periods a late tick missed (no event)."""
+
     def diagnostics(self) -> list[tuple[str, object]]:
         """Values for the plant's ``/diagnostics``."""
 
@@ -136,6 +139,10 @@ class CanonicalInterface:
             node.health.set_state(DiagnosticStatus.OK, "running")
             node.health.event("control_fresh", "control fresh again")
         return u
+
+    def caught_up_control(self) -> float:
+        node = self.node
+        return node.u if node.stale else node.held.get()[0]
 
     def diagnostics(self) -> list[tuple[str, object]]:
         return []

@@ -67,6 +67,10 @@ class JointInterface:
         """u of the latest valid command (held, as a forward command controller does)."""
         return self.command.get()
 
+    def caught_up_control(self) -> float:
+        """The held command also over the periods a late tick missed."""
+        return self.command.get()
+
     def publish_sample(self, u: Optional[float] = None) -> None:
         """``joint_states`` of sample k (stamped start + t_k; the effort of ``u``, the command
         held from this sample on, default the last one applied).

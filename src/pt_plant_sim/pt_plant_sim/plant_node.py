@@ -264,7 +264,7 @@ class PlantNode(ManagedNode):
             return True
         # the control the plant held meanwhile, without counting these periods as samples
         # (events.stale_control counts published samples)
-        u = self.u if self.stale else self.held.get()[0]
+        u = self.io.caught_up_control()
         for _ in range(behind):
             self._advance(u)
             self.sync.integrated()

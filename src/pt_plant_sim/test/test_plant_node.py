@@ -42,7 +42,7 @@ def test_each_interface_offers_its_own_topics():
                     assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
                     assert isinstance(node.io, interface_class)
                     for member in ("reset", "publish_sample", "ready", "held_control",
-                                   "diagnostics"):
+                                   "caught_up_control", "diagnostics"):
                         assert callable(getattr(node.io, member)), member
                         assert hasattr(PlantInterface, member)
                     end = time.monotonic() + 10.0   # the graph shows new endpoints soon
