@@ -35,6 +35,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from pt_ros_common.services import ready_and_settled
 from pt_ros_common.testing import derived_params, executable
 
 from _ros_world import (CONFIG, ROOT, World, cpu_s, lockstep_rate, own_domain_env,
@@ -83,7 +84,7 @@ def lockstep(example: str, observer: bool, seconds: float, executor: str,
                 nodes["plant"] = w.start([executable("pt_plant_sim", "plant_node"), *ros], "p")
             diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
-            w.spin_for(30.0, cli.service_is_ready)
+            w.spin_for(35.0, ready_and_settled(cli))
             w.spin_for(1.0)
             fut = cli.call_async(Trigger.Request())
             w.spin_for(30.0, fut.done)
@@ -116,7 +117,7 @@ def realtime(rate: float, seconds: float, priority: int = 0) -> tuple[dict, dict
                      "plant": w.start([executable("pt_plant_sim", "plant_node"), *ros], "p")}
             diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
-            w.spin_for(30.0, cli.service_is_ready)
+            w.spin_for(35.0, ready_and_settled(cli))
             w.spin_for(1.0)
             cpu0 = {n: cpu_s(p.pid) for n, p in nodes.items()}
             fut = cli.call_async(Trigger.Request())

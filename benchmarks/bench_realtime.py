@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pt_ros_common.services import ready_and_settled
 from pt_ros_common.testing import derived_params, executable
 
 from _ros_world import CONFIG, World, plant_diagnostics, report
@@ -116,8 +117,7 @@ class Case:
         self.reset = w.node.create_client(Trigger, "/plant/reset")
         self.quiet = [w.node.create_client(Trigger, f"/{n}/reset")
                       for n in ("controller", "observer")[:2 if observer else 1]]
-        w.spin_for(60.0, lambda: self.reset.service_is_ready()
-                   and all(c.service_is_ready() for c in self.quiet))
+        w.spin_for(65.0, ready_and_settled([self.reset, *self.quiet]))
         w.spin_for(60.0, lambda: w.node.count_publishers("control") > 0
                    and w.node.count_subscribers("state") >= 2)   # controller, recorder
         w.spin_for(1.0)

@@ -20,6 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from pt_ros_common.services import ready_and_settled
 from pt_ros_common.testing import derived_params, executable
 
 from _ros_world import CONFIG, World, lockstep_rate, plant_diagnostics, report
@@ -44,7 +45,7 @@ def _start_arm(w: World, params: Path) -> dict:
 def _reset(w: World) -> None:
     from std_srvs.srv import Trigger
     cli = w.node.create_client(Trigger, "/mujoco_sim/reset")
-    w.spin_for(30.0, cli.service_is_ready)
+    w.spin_for(35.0, ready_and_settled(cli))
     w.spin_for(2.0)   # the controllers' and bridge's endpoints matched
     fut = cli.call_async(Trigger.Request())
     w.spin_for(30.0, fut.done)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pt_ros_common.services import ready_and_settled
 from pt_ros_common.testing import derived_params, executable
 
 from _ros_world import CONFIG, World, plant_diagnostics, report, rss_mb
@@ -56,7 +57,7 @@ def soak(seconds: float, rate: float = 1000.0, every: float = 5.0) -> dict:
                      "bare": w.start([sys.executable, "-c", BARE_NODE], "bare")}
             diag = plant_diagnostics(w)
             cli = w.node.create_client(Trigger, "/plant/reset")
-            w.spin_for(30.0, cli.service_is_ready)
+            w.spin_for(35.0, ready_and_settled(cli))
             w.spin_for(2.0)   # let the recorder discover the topics
             fut = cli.call_async(Trigger.Request())
             w.spin_for(30.0, fut.done)

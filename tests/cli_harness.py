@@ -12,6 +12,7 @@ import shutil
 import signal
 import subprocess
 import time
+from typing import Callable, Optional
 
 import pytest
 
@@ -61,11 +62,11 @@ class Cli:
     #: run got "Node not found" four times in a row at 0.5 s.
     SPIN_TIMES = (1.0, 3.0, 6.0, 10.0)
 
-    def run(self, *args: str, timeout: float = 60.0, retry: bool = True
-            ) -> subprocess.CompletedProcess:
+    def run(self, *args: str, timeout: float = 60.0, retry: bool = True,
+            until: Optional[Callable[[str], bool]] = None) -> subprocess.CompletedProcess:
         """``ros2 ARGS...`` (``--no-daemon`` and a growing ``--spin-time`` for
         :attr:`GRAPH_VERBS`); retried (4 times) while the command does not see the node or
-        topic yet.
+        topic yet, or while ``until(stdout)`` is false.
         """
         graph = tuple(args[:2]) in self.GRAPH_VERBS
         for attempt, spin in enumerate(self.SPIN_TIMES):
@@ -74,7 +75,9 @@ class Cli:
             res = subprocess.run(cmd, env=self.ros.env, capture_output=True,
                                  text=True, timeout=timeout)
             text = res.stdout + res.stderr
-            if not (retry and any(w in text for w in self.NOT_YET)):
+            seen = not any(w in text for w in self.NOT_YET) and (
+                until is None or until(res.stdout))
+            if not retry or seen:
                 return res
             time.sleep(1.0 + attempt)
         return res

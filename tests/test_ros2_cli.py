@@ -234,13 +234,12 @@ def test_topic_echo_shows_the_layout_and_node_list_the_launched_nodes(cli):
     echo = cli.run("topic", "echo", "--once", "/state")
     assert "label: t,x1,x2,x3" in echo.stdout, echo.stdout + echo.stderr
     want = ["/controller", "/plant", "/record_node"]   # the lifecycle manager has left
-    for _ in range(5):   # discovery may need a moment to see every node
-        nodes = cli.run("node", "list").stdout.split()
-        ours = sorted(n for n in nodes if n != "/test_probe")
-        if ours == want:
-            break
-        time.sleep(1.0)
-    assert ours == want, nodes
+
+    def ours(listed: str) -> list[str]:
+        return sorted(n for n in listed.split() if n != "/test_probe")
+    # discovery may need a moment to see every node: longer spin times until it does
+    nodes = cli.run("node", "list", until=lambda out: ours(out) == want).stdout
+    assert ours(nodes) == want, nodes
     listed = cli.run("param", "list", "/controller").stdout
     assert "ntv.k" in listed and "smc." not in listed and "managed" in listed
     described = cli.run("param", "describe", "/controller", "ntv.k").stdout

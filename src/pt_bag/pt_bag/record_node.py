@@ -236,10 +236,11 @@ class RecordNode(LifecycleNode):
         while self._missing() and time.monotonic() < end and not signals.STOP:
             time.sleep(0.02)     # the graph cache updates without spinning
             self._discover()
-        if signals.STOP:         # Ctrl-C while waiting: the publishers are leaving too
+        if signals.STOP:
+            # Ctrl-C while waiting, and the publishers are leaving too: no failure for a
+            # lifecycle manager to report; the process ends and closes the bag
             self.get_logger().info("interrupted while waiting for the publishers")
-            return FAILURE
-        if self._missing():
+        elif self._missing():
             self.configure_error = (f"no publisher of the required topics {self._missing()} "
                                     f"after {self.match_timeout} s")
             self.get_logger().error(f"activate failed: {self.configure_error}")

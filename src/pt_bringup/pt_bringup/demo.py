@@ -164,6 +164,7 @@ def _episode(procs: _Processes, node, executor, params: Path, out: Path, uses_ob
 
     from pt_bringup.lifecycle_manager import Refused, bring_up
     from pt_ros_common.qos import STATUS_QOS
+    from pt_ros_common.services import ready_and_settled
 
     mode = ["-p", "lockstep:=false"] if realtime else []
     bag = out / "bag"
@@ -188,7 +189,7 @@ def _episode(procs: _Processes, node, executor, params: Path, out: Path, uses_ob
     except Refused as exc:
         raise RuntimeError(f"the recorder did not start: {exc}") from None
     cli = node.create_client(Trigger, "/plant/reset")
-    _wait(node, executor, cli.service_is_ready, 30.0, "/plant/reset", procs)
+    _wait(node, executor, ready_and_settled(cli), 35.0, "/plant/reset", procs)
     fut = cli.call_async(Trigger.Request())
     _wait(node, executor, fut.done, 30.0, "the plant to start", procs)
     t0 = time.monotonic()

@@ -47,6 +47,7 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
     from pt_core.joint import BRIDGE
     from pt_core.robot import SIM
     from pt_ros_common.qos import DATA_QOS, STATUS_QOS
+    from pt_ros_common.services import ready_and_settled
     from pt_ros_common.testing import samples_by_time
 
     chains = robot["chains"]
@@ -72,7 +73,7 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
     _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in topics), 60.0,
           "the bridge's state topics", procs)
     cli = node.create_client(Trigger, f"/{SIM}/reset")
-    _wait(node, executor, cli.service_is_ready, 30.0, f"/{SIM}/reset", procs)
+    _wait(node, executor, ready_and_settled(cli), 35.0, f"/{SIM}/reset", procs)
     end = time.monotonic() + 1.0          # the probe's readers match every writer
     while time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)
