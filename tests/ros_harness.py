@@ -32,6 +32,17 @@ REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "src" / "pt_bringup" / "config"
 
 
+def default_signals() -> None:
+    """In a started process, before it runs: SIGINT and SIGTERM back to their defaults.
+
+    A shell's background job starts with SIGINT ignored, and its children inherit that: a
+    suite started so would send Ctrl-C to nodes and launches that never see it (every
+    launch test failed so).  A node then installs its own handlers as it always does.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 class RosTestEnv:
     """One test's ROS world: a domain id, started processes and a probe node."""
 
@@ -70,7 +81,7 @@ class RosTestEnv:
             cmd += ["--ros-args"] + ros_args
         log = open(self.tmp / f"{name or exe}.log", "w")
         p = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                             start_new_session=True)
+                             start_new_session=True, preexec_fn=default_signals)
         p.log_path = log.name  # type: ignore[attr-defined]
         self.procs.append(p)
         return p
@@ -247,7 +258,8 @@ def start_process(env: RosTestEnv, cmd: list, name: str) -> subprocess.Popen:
     """
     log = open(env.tmp / f"{name}.log", "w")
     p = subprocess.Popen([str(c) for c in cmd], env=env.env, stdout=log,
-                         stderr=subprocess.STDOUT, start_new_session=True)
+                         stderr=subprocess.STDOUT, start_new_session=True,
+                         preexec_fn=default_signals)
     p.log_path = log.name  # type: ignore[attr-defined]
     env.procs.append(p)
     return p

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from pt_ros_common.domain import reserve_domain
 from pt_ros_common.testing import derived_params
-from ros_harness import CONFIG
+from ros_harness import CONFIG, default_signals
 
 #: The checks the demo names when it fails (pt_bringup/demo.py).
 LOUD = ("demo: failed:",)
@@ -28,7 +28,8 @@ def _start_demo(tmp: Path, params: Path, name: str, env: dict) -> subprocess.Pop
     log = open(tmp / f"{name}.log", "w")
     return subprocess.Popen([sys.executable, "-m", "pt_bringup.demo", "--params-file",
                              str(params), "--out", str(tmp / name)], env=env, stdout=log,
-                            stderr=subprocess.STDOUT, start_new_session=True)
+                            stderr=subprocess.STDOUT, start_new_session=True,
+                            preexec_fn=default_signals)
 
 
 def _finish(procs: dict, tmp: Path, timeout: float = 420.0) -> dict:

@@ -35,10 +35,16 @@ def _done(data) -> bool:
 
 
 def _run_to_end(cli, args, ns: str = "", timeout: float = 180.0):
-    """Launch, wait for the end of the episode, Ctrl-C; returns the launch's output."""
+    """Launch, wait for the end of the episode (the plant's last sample, and the
+    controller's answer to it: with an observer that is two hops later), Ctrl-C; returns
+    the launch's output.
+    """
     status = cli.ros.collect(f"{ns}/plant/status")
+    control = cli.ros.collect(f"{ns}/control")
     p = cli.launch(*args)
     wait_status(cli.ros, status, _done, timeout, "the episode to end")
+    cli.ros.spin_until(lambda: len(control) and control[-1].data[0] == status[-1].data[0],
+                       60.0, "the answer to the last sample")
     rc, took = cli.interrupt(p)
     out = cli.output(p)
     assert rc == 0, out[-4000:]
