@@ -72,8 +72,6 @@ def _inject(pub, labels, t, expected: Counter, topic: str, backwards: bool = Tru
         expected[f"{topic}:time_backwards"] += 1
 
 
-
-
 def _dropped(values: dict[str, str]) -> dict[str, int]:
     return {k[len("dropped."):]: int(v) for k, v in values.items() if k.startswith("dropped.")}
 
@@ -127,7 +125,10 @@ def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
                          "a report of the plant after the end", skip=len(diag))
     assert sum(m.data[2] == 1.0 for m in status) == 1, "done = 1 published more than once"
     assert [m.data[0] for m in state].count(3.0) == 1, "the last sample published again"
-    assert status[-1].data[0] == 3.0 and state[-1].data[0] == 3.0
+    # the probe's state box has the injector's messages too, and two writers keep no order
+    # between them (an injected t = 0.0005 arrived after the plant's last sample once)
+    assert status[-1].data[0] == 3.0
+    assert max(m.data[0] for m in state if np.isfinite(m.data[0])) == 3.0
 
     def counted(want):
         return lambda level, msg, v: _dropped(v) == dict(want)
