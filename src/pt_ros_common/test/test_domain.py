@@ -7,6 +7,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -76,7 +77,14 @@ def test_the_graph_probe_sees_a_real_node_of_another_process():
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         try:
             assert p.stdout.readline().strip() == "up"
-            assert "/intruder" in nodes_on_domain(free.domain, probe_s=10.0)
+            # the probe returns what it found first: a node of another graph (or of an
+            # earlier test of this process, whose rclpy context lingers until collected)
+            # may come before the intruder, so probe again until it shows
+            seen: list = []
+            end = time.monotonic() + 20.0
+            while "/intruder" not in seen and time.monotonic() < end:
+                seen = nodes_on_domain(free.domain, probe_s=5.0)
+            assert "/intruder" in seen, seen
         finally:
             p.stdin.close()
             p.wait(10)
