@@ -4,23 +4,20 @@ with the rule, and the bag is not created.
 """
 
 import pytest
-import rclpy
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 
 from pt_bag.record_node import SPECS, RecordNode
-from pt_ros_common.domain import reserve_domain
+from pt_ros_common.testing import ros_context
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
 @pytest.fixture
 def ctx():
-    with reserve_domain() as res:
-        c = rclpy.Context()
-        rclpy.init(context=c, domain_id=res.domain)
+    """A context on a reserved domain (in-process nodes still join DDS)."""
+    with ros_context() as c:
         yield c
-        rclpy.try_shutdown(context=c)
 
 
 def _recorder(ctx, out, **params) -> RecordNode:

@@ -9,6 +9,7 @@ received messages of the wire convention into one sample per sample time, and
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,8 @@ from pt_core.simulate import unique_samples
 
 from .domain import reserve_domain
 
-__all__ = ["executable", "derived_params", "samples_by_time", "check_node_interface"]
+__all__ = ["executable", "derived_params", "samples_by_time", "ros_context",
+           "check_node_interface"]
 
 
 def executable(pkg: str, name: str) -> Path:
@@ -69,6 +71,20 @@ def samples_by_time(msgs, strict: bool = False) -> tuple[np.ndarray, np.ndarray]
     """
     msgs = list(msgs)
     return unique_samples([m.data[0] for m in msgs], [m.data[1:] for m in msgs], strict)
+
+
+@contextmanager
+def ros_context():
+    """An rclpy context on a reserved domain (in-process nodes still join DDS), shut down
+    on the way out.
+    """
+    with reserve_domain() as res:
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx, domain_id=res.domain)
+        try:
+            yield ctx
+        finally:
+            rclpy.try_shutdown(context=ctx)
 
 
 def check_node_interface(node_class, role: str, ros_args: tuple[str, ...] = ()) -> None:

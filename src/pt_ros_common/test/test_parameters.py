@@ -3,7 +3,6 @@
 """
 
 import pytest
-import rclpy
 from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -11,18 +10,15 @@ from rclpy.parameter import Parameter
 from pt_core.config import build_controller, build_plant
 from pt_core.nodes import node_specs
 from pt_ros_common.deployment import SPECS as DEPLOYMENT
-from pt_ros_common.domain import reserve_domain
+from pt_ros_common.testing import ros_context
 from pt_ros_common.parameters import NODE_OPTIONS, BadParameterFile, NodeParameters, descriptor_of
 
 
 @pytest.fixture
 def ctx():
     """A context on a reserved domain (in-process nodes still join DDS)."""
-    with reserve_domain() as res:
-        c = rclpy.Context()
-        rclpy.init(context=c, domain_id=res.domain)
+    with ros_context() as c:
         yield c
-        rclpy.try_shutdown(context=c)
 
 
 def _node(ctx, role, **overrides):
