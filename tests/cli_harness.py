@@ -8,6 +8,7 @@ missing CLI into a failure).  Without it the tests that need it skip and say why
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -22,6 +23,26 @@ ROS2 = shutil.which("ros2")
 REQUIRED = os.environ.get("PT_REQUIRE_ROS2_CLI") == "1"
 MISSING = ("the ros2 CLI is not on PATH: install it with ../shared/ros2cli/install.sh .venv "
            "(what .ci/run does) or source /opt/ros/jazzy/setup.bash")
+
+#: A log line of Fast DDS itself (``2026-12-17 16:10:06.375 [RTPS_TRANSPORT_SHM Error] ...``,
+#: in colour): the middleware's word on the machine, not the command's answer.  A CI run's
+#: ``ros2 param set`` printed one above "Set parameter successful" (a shared-memory port
+#: file of another graph on the machine was locked; Fast DDS went on without it).
+FASTDDS_LOG = re.compile(r"^\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d+ \[\w+ (Error|Warning|Info)\]")
+ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def without_middleware_log(text: str) -> tuple[str, list[str]]:
+    """``text`` without Fast DDS's own log lines, and those lines (colour codes removed)."""
+    kept, log = [], []
+    for line in text.splitlines(keepends=True):
+        plain = ANSI.sub("", line).rstrip("\n")
+        if FASTDDS_LOG.match(plain):
+            log.append(plain)
+        else:
+            kept.append(line)
+    return "".join(kept), log
+
 
 #: Words that must never appear in a node's or the launch's output.
 CRASH_WORDS = ("Traceback", "Exception in", "[FATAL]", "process has died")
@@ -66,7 +87,9 @@ class Cli:
             until: Optional[Callable[[str], bool]] = None) -> subprocess.CompletedProcess:
         """``ros2 ARGS...`` (``--no-daemon`` and a growing ``--spin-time`` for
         :attr:`GRAPH_VERBS`); retried (4 times) while the command does not see the node or
-        topic yet, or while ``until(stdout)`` is false.
+        topic yet, or while ``until(stdout)`` is false.  Fast DDS's own log lines are taken
+        out of ``stdout`` and ``stderr`` (:func:`without_middleware_log`) and printed, so a
+        failing test shows them.
         """
         graph = tuple(args[:2]) in self.GRAPH_VERBS
         for attempt, spin in enumerate(self.SPIN_TIMES):
@@ -74,6 +97,11 @@ class Cli:
                 if graph else [self.exe, *args]
             res = subprocess.run(cmd, env=self.ros.env, capture_output=True,
                                  text=True, timeout=timeout)
+            for stream in ("stdout", "stderr"):
+                text, log = without_middleware_log(getattr(res, stream))
+                setattr(res, stream, text)
+                for line in log:
+                    print(f"ros2 {' '.join(args[:2])}: Fast DDS said on {stream}: {line}")
             text = res.stdout + res.stderr
             seen = not any(w in text for w in self.NOT_YET) and (
                 until is None or until(res.stdout))

@@ -142,16 +142,18 @@ def test_lockstep_arm_without_a_model_never_commands_beyond_the_limits(ros):
 def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     """``reference.setpoint`` of /joint2/controller changed during a lockstep episode (the
     parameter service, as ``ros2 param set``): every sample and command equal to
-    ``run_lockstep`` with the change at the sample the controller first answered with it
-    (bit for bit); joint2 goes to the new target in tp from the change, joint1 stays at its
-    own up to what joint2's new motion after joint1's tp disturbs through the held computed
-    torque, which grows with the time of the change (measured |e| at t = 3 s, joint1 /
-    joint2: 6.1e-8 / 6.9e-10 with the change at 0.505 s, 4.0e-7 / 6.6e-10 at 0.515 s,
-    6.3e-6 at a later change under load 9).  The simulator is held (SIGSTOP) while the
-    parameter service answers, so the change comes soon after 0.5 s however long the call
-    takes.
+    ``run_lockstep`` with the change at the sample t_c the controller first answered with it
+    (bit for bit); joint2 at the new target tp after the change, joint1 at its own at its tp
+    and near it after, disturbed by joint2's new motion through the computed torque held
+    over a period (more the later the change: joint2's end of segment falls in joint1's
+    hold).  The simulator is held (SIGSTOP) while the parameter service answers; when the
+    change lands depends on how late this process sees t = 0.3 s (0.94 s once under load),
+    so the episode lasts 4 s and every claim is judged at t_c, for any t_c up to 2 s.
+    Measured offline (run_lockstep, t_c from 0.3 to 2 s): |e2(t_c + tp)| <= 5.0e-9,
+    |e1(tp)| <= 1.4e-6, max |e1| after tp <= 5.5e-3.
     """
-    params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: {"autostart": False}})
+    params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: {"autostart": False,
+                                                                "duration": 4.0}})
     robot = load_robot_file(str(params))
     states = {j: ros.collect(f"{j}/state") for j in ("joint1", "joint2")}
     status = ros.collect(f"/{SIM}/status")
@@ -161,8 +163,8 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
     ros.client(SetParameters, "/joint2/controller/set_parameters")   # ready before the run
     sim = ros.procs[-1]
     ros.call_trigger(f"/{SIM}/reset")
-    ros.spin_until(lambda: len(states["joint2"]) and states["joint2"][-1].data[0] >= 0.5,
-                   60.0, "t = 0.5 s")
+    ros.spin_until(lambda: len(states["joint2"]) and states["joint2"][-1].data[0] >= 0.3,
+                   60.0, "t = 0.3 s")
     req = SetParameters.Request(parameters=[Parameter(
         name="reference.setpoint",
         value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.3))])
@@ -173,9 +175,9 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
         os.kill(sim.pid, signal.SIGCONT)
     assert res.results[0].successful
     ros.spin_until(lambda: len(status) and status[-1].data[2] == 1.0, 90.0, "the episode")
-    ros.spin_until(lambda: all(b[-1].data[0] == 3.0 for b in states.values()), 20.0,
+    ros.spin_until(lambda: all(b[-1].data[0] == 4.0 for b in states.values()), 20.0,
                    "the last sample")
-    ros.spin_until(lambda: len(commands) >= 601, 20.0, "the last command")
+    ros.spin_until(lambda: len(commands) >= 801, 20.0, "the last command")
     cmd = _commands(commands)
     # the sample of the change: the first command unlike the run without it (or the one
     # before, if the new segment's first control happens to equal the old one's)
@@ -192,10 +194,15 @@ def test_a_setpoint_set_at_run_time_moves_one_joint(ros):
         j = ref.names.index(name)
         np.testing.assert_array_equal(t, ref.t)
         np.testing.assert_array_equal(x, np.column_stack([ref.q[:, j], ref.qd[:, j]]))
-    q1, q2 = ref.q[-1, ref.names.index("joint1")], ref.q[-1, ref.names.index("joint2")]
-    print(f"\nsetpoint of joint2 0.3 from t = {ref.t[k]}: q(3 s) = {q1}, {q2}")
-    assert ref.t[k] < 0.6
-    assert abs(q1 - 0.8) < 5e-5 and abs(q2 - 0.3) < 5e-9
+    tp, t_c = 2.0, float(ref.t[k])
+    assert t_c + tp <= ref.t[-1], f"the change came at t = {t_c}: too late to judge joint2"
+    j1, j2 = ref.names.index("joint1"), ref.names.index("joint2")
+    at = {t: int(np.searchsorted(ref.t, t - 1e-9)) for t in (tp, t_c + tp)}
+    e2 = abs(ref.q[at[t_c + tp], j2] - 0.3)
+    e1, e1_after = abs(ref.q[at[tp], j1] - 0.8), np.max(np.abs(ref.q[at[tp]:, j1] - 0.8))
+    print(f"\nsetpoint of joint2 0.3 from t = {t_c}: |e2(t_c + tp)| = {e2:.2e}, "
+          f"|e1(tp)| = {e1:.2e}, max |e1| after tp = {e1_after:.2e}")
+    assert e2 < 5e-8 and e1 < 1e-5 and e1_after < 2e-2
 
 
 # -- real time (200 Hz, wall clock): converged and limited; the accuracy is a benchmark's -------
