@@ -39,11 +39,7 @@ from typing import Sequence
 import numpy as np
 
 from pt_bringup.examples import EXAMPLES, ROBOT_EXAMPLES, is_robot_file, resolve_config
-
-
-def _exe(pkg: str, exe: str) -> str:
-    from ament_index_python.packages import get_package_prefix
-    return os.path.join(get_package_prefix(pkg), "lib", pkg, exe)
+from pt_ros_common.install import executable
 
 
 class _Processes:
@@ -173,14 +169,14 @@ def _episode(procs: _Processes, node, executor, params: Path, out: Path, uses_ob
     node.create_subscription(Float64MultiArray, "/plant/status", status.append, 100)
     node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, STATUS_QOS)
     recorded = ["/state", "/control"] + (["/state_estimate"] if uses_observer else [])
-    procs.start("record_node", [_exe("pt_bag", "record_node"), "--out", str(bag),
+    procs.start("record_node", [executable("pt_bag", "record_node"), "--out", str(bag),
                                 "--ros-args", "-p", "managed:=true",
                                 "-p", f"require_topics:=[{','.join(recorded)}]"])
     ros = ["--ros-args", "--params-file", str(params), *mode]
-    procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
+    procs.start("controller", [executable("pt_controller", "controller_node"), *ros])
     if uses_observer:
-        procs.start("observer", [_exe("pt_observer", "observer_node"), *ros])
-    procs.start("plant", [_exe("pt_plant_sim", "plant_node"), *ros,
+        procs.start("observer", [executable("pt_observer", "observer_node"), *ros])
+    procs.start("plant", [executable("pt_plant_sim", "plant_node"), *ros,
                           "-p", "autostart:=false", "-p", "wait_for_node:=/record_node"])
     _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in recorded),
           60.0, "the nodes to publish their topics", procs)

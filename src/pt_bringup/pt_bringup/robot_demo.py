@@ -43,12 +43,13 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
     from std_msgs.msg import Float64MultiArray
     from std_srvs.srv import Trigger
 
-    from pt_bringup.demo import _exe, _statuses, _wait
+    from pt_bringup.demo import _statuses, _wait
     from pt_core.joint import BRIDGE
     from pt_core.robot import SIM
+    from pt_core.simulate import unique_samples
     from pt_ros_common.qos import DATA_QOS, STATUS_QOS
     from pt_ros_common.services import ready_and_settled
-    from pt_ros_common.testing import samples_by_time
+    from pt_ros_common.install import executable
 
     chains = robot["chains"]
     topics = [chains.topic(i, "state") for i in range(len(chains.names))]
@@ -63,12 +64,12 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
     node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, STATUS_QOS)
     ros = ["--ros-args", "--params-file", str(params)]
     for name in ([] if chains.single else chains.names):
-        procs.start(f"controller_{name}", [_exe("pt_controller", "controller_node"), *ros,
+        procs.start(f"controller_{name}", [executable("pt_controller", "controller_node"), *ros,
                                            "-r", f"__ns:=/{name}"])
     if chains.single:
-        procs.start("controller", [_exe("pt_controller", "controller_node"), *ros])
-    procs.start("bridge", [_exe("pt_ros2_control_bridge", "bridge_node"), *ros])
-    procs.start("mujoco_sim", [_exe("pt_mujoco_sim", "mujoco_sim_node"), *ros,
+        procs.start("controller", [executable("pt_controller", "controller_node"), *ros])
+    procs.start("bridge", [executable("pt_ros2_control_bridge", "bridge_node"), *ros])
+    procs.start("mujoco_sim", [executable("pt_mujoco_sim", "mujoco_sim_node"), *ros,
                                "-p", "autostart:=false"])
     _wait(node, executor, lambda: all(node.count_publishers(t) > 0 for t in topics), 60.0,
           "the bridge's state topics", procs)
@@ -89,7 +90,8 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
           30.0, "the last sample through the bridge", procs)
     _wait(node, executor, lambda: _statuses(diagnostics).get(f"/{BRIDGE}", {}).get("t")
           == str(last), 30.0, "the bridge's diagnostics", procs)
-    return {"states": {t: samples_by_time(b) for t, b in boxes.items()},
+    return {"states": {t: unique_samples([m.data[0] for m in b], [m.data[1:] for m in b])
+                       for t, b in boxes.items()},
             "commands": np.array([list(m.data) for m in commands]),
             "bridge": _statuses(diagnostics)[f"/{BRIDGE}"]}
 

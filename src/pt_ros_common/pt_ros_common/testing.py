@@ -1,9 +1,10 @@
 """What the tests, the benchmarks and the demos share to run pt_control's nodes.
 
-:func:`executable` finds a node executable as ``ros2 run`` does, :func:`derived_params`
-writes a copy of a parameter file with some values changed, :func:`samples_by_time` turns
-received messages of the wire convention into one sample per sample time, and
-:func:`check_node_interface` is the interface check of the node packages' own tests.
+:func:`executable` (from :mod:`pt_ros_common.install`) finds a node executable as ``ros2
+run`` does, :func:`derived_params` writes a copy of a parameter file with some values
+changed, :func:`samples_by_time` turns received messages of the wire convention into one
+sample per sample time, and :func:`check_node_interface` is the interface check of the node
+packages' own tests.
 (The ROS-free checks, e.g. the lint test, are in :mod:`pt_core.testing`.)
 """
 
@@ -19,30 +20,10 @@ from pt_core.nodes import node_specs
 from pt_core.simulate import unique_samples
 
 from .domain import reserve_domain
+from .install import executable
 
 __all__ = ["executable", "derived_params", "samples_by_time", "ros_context",
            "check_node_interface"]
-
-
-def executable(pkg: str, name: str) -> Path:
-    """Path of the executable ``name`` of package ``pkg`` in the sourced install tree (the
-    ament index, where ``ros2 run`` looks).
-
-    Raises
-    ------
-    FileNotFoundError
-        The package is not on ``AMENT_PREFIX_PATH`` or has no such executable: build the
-        workspace (``make build``) and run through ``tools/with_env.sh``.
-    """
-    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
-    try:
-        path = Path(get_package_prefix(pkg)) / "lib" / pkg / name
-    except PackageNotFoundError:
-        raise FileNotFoundError(f"package {pkg} is not in the sourced install tree: build the "
-                                f"workspace first (make build)") from None
-    if not path.exists():
-        raise FileNotFoundError(f"{path} missing: build the workspace first (make build)")
-    return path
 
 
 def derived_params(base: Path | str, out: Path, **sections: dict) -> Path:
