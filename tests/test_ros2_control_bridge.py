@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -49,7 +49,14 @@ def _bridge_params(ros, **bridge):
 
 
 def test_bridge_maps_the_joint_and_drops_bad_joint_states_with_command_zero(ros):
-    params = _bridge_params(ros)
+    """One bridge process fed by this test: joint mapping, bad joint samples (command 0),
+    a control for an unknown time, a NaN control (dropped, never sent), a control beyond
+    ``joint.effort_limit`` (clamped, counted), one beyond ``divergence.command_ratio`` x the
+    limit (the guard: every command 0 and ERROR naming the joint until ~/reset), and the
+    watchdog.
+    """
+    limit = 5.0
+    params = _bridge_params(ros, **{"joint.effort_limit": [limit]})
     state = ros.collect("state")
     commands = ros.collect("effort_controller/commands")
     status = ros.collect(f"/{BRIDGE}/status")
@@ -117,9 +124,43 @@ def test_bridge_maps_the_joint_and_drops_bad_joint_states_with_command_zero(ros)
     # a control for a sample the bridge has not published: dropped
     ctl.publish(make_array(t + 1.0, [5.0], ["t", "u"]))
     expected["control:unknown_time"] = 1
+    # a NaN control: dropped, the command stays what it was (no NaN ever leaves)
+    ctl.publish(make_array(t, [math.nan], ["t", "u"]))
+    expected["control:non_finite"] = 1
     _, _, v = wait_diagnostics(ros, diag, f"/{BRIDGE}", lambda lvl, msg, v: _dropped(v) == expected,
                                15.0, f"the bridge's diagnostics to count {expected}")
     print(f"\nbridge dropped: {_dropped(v)}")
+    assert v["clamped.joint1"] == "0" and v["guard"] == "ok"
+
+    # beyond the limit: J u = 10 sent as 5, counted
+    t = sample(k, 0.2, 0.0)
+    state_at(t)
+    st = command_after(t, 2 * limit / J)
+    assert list(st.data[1:]) == [2 * limit / J, limit, 0.0], list(st.data)
+    ros.spin_until(lambda: any(list(c.data) == [0.0, limit] for c in commands), 20.0,
+                   "the command clamped to the limit")
+    # beyond 100 x the limit: the guard trips, every command 0, latched
+    t = sample(k + 1, 0.2, 0.0)
+    state_at(t)
+    st = command_after(t, 1e12)
+    assert list(st.data[1:]) == [1e12, 0.0, 1.0], list(st.data)
+    lvl, msg, v = wait_diagnostics(ros, diag, f"/{BRIDGE}",
+                                   lambda lvl, msg, v: v.get("guard", "ok") != "ok", 15.0,
+                                   "the guard on /diagnostics")
+    assert lvl == DiagnosticStatus.ERROR[0] and "joint1" in v["guard"], (lvl, msg, v)
+    assert v["clamped.joint1"] == "1", v
+    t = sample(k + 2, 0.2, 0.0)
+    state_at(t)
+    st = command_after(t, 0.6)
+    assert list(st.data[1:]) == [0.6, 0.0, 1.0], f"the guard released by itself: {st.data}"
+    # ~/reset releases it: the next joint sample is t = 0 and the control passes again
+    ros.call_trigger(f"/{BRIDGE}/reset")
+    n = len(state)
+    sample(k + 3, 0.1, 0.0)
+    ros.spin_until(lambda: any(m.data[0] == 0.0 for m in state[n:]), 20.0, "the new t = 0")
+    assert [list(m.data) for m in state[n:]] == [[0.0, 0.1, 0.0]]
+    st = command_after(0.0, 0.6)
+    assert list(st.data[1:]) == [0.6, J * 0.6, 0.0], list(st.data)
 
     # no joint sample for > joint_timeout (3 s): command 0 from the watchdog, stale_joint
     n = len(commands)
