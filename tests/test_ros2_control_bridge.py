@@ -245,11 +245,16 @@ def test_plant_joint_mode_drops_commands_a_forward_controller_rejects(ros):
     _, _, v = wait_diagnostics(ros, diag, "/plant",
                                lambda lvl, msg, v: _dropped(v) == want
                                and v.get("command_u") == "2.0", 20.0, f"plant to count {want}")
-    # u = 2 held: q'' = 2, so q' grows by 2 dt per sample (RK4 is exact for it)
-    ros.spin_until(lambda: len(joints) > 50, 20.0, "joint samples")
-    v = np.array([m.velocity[0] for m in joints[-20:]])
+    # u = 2 held: q'' = 2, so q' grows by 2 dt per sample (RK4 is exact for it).  Judged on
+    # the samples that carry the held effort: this process may take the diagnostics before
+    # a backlog of older joint samples (two loaded runs saw the last 20 with q' = 0)
+    def held():
+        return [m for m in joints if m.effort[0] == J * 2.0]
+
+    ros.spin_until(lambda: len(held()) > 25, 20.0, "joint samples with J u = 2 held")
+    v = np.array([m.velocity[0] for m in held()[-20:]])
     np.testing.assert_allclose(np.diff(v), 2.0 / 200.0, rtol=0, atol=1e-12)
-    assert joints[-1].effort[0] == J * 2.0 and joints[-1].position[1] == 0.0
+    assert all(m.position[1] == 0.0 and m.effort[1] == 0.0 for m in held())
     assert alive(ros) == ["plant_node"]
 
 
