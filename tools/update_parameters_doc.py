@@ -6,9 +6,9 @@
 
 The tables come from the specs themselves (pt_core's, each law's through the registry,
 pt_ros_common's deployment layer, the recorder's and the lifecycle manager's), so the
-reference shows the rules the code enforces.  The last two modules import rclpy: run it in
-the sourced environment (tools/with_env.sh). Only
-the block between the two markers is generated; the text around it is written by hand.
+reference shows the rules the code enforces (the last two import rclpy: run it in the
+sourced environment, tools/with_env.sh).  Only the block between the two markers is
+generated; the text around it is written by hand.
 """
 
 import argparse

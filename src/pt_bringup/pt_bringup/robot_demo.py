@@ -47,9 +47,9 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
     from pt_core.joint import BRIDGE
     from pt_core.robot import SIM
     from pt_core.simulate import unique_samples
+    from pt_ros_common.install import executable
     from pt_ros_common.qos import DATA_QOS, STATUS_QOS
     from pt_ros_common.services import ready_and_settled
-    from pt_ros_common.install import executable
 
     chains = robot["chains"]
     topics = [chains.topic(i, "state") for i in range(len(chains.names))]
