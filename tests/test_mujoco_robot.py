@@ -272,12 +272,18 @@ def test_ros2_launch_mujoco_arm_reaches_both_targets_and_takes_a_new_setpoint(cl
     """The launch brings both joints to their targets at tp (lockstep: measured 1.3e-11 and
     1.0e-11, as the offline loop); ``ros2 param set /joint2/controller reference.setpoint``
     then a new episode (``~/reset`` of bridge and simulator) takes joint2 to the new target.
+    The shipped file with the simulator's ``autostart: false``: the episode starts with
+    ``~/reset`` once this process's subscriptions are matched (with autostart a loaded run
+    matched them after t = tp had gone by, and judged a later sample).
     """
     from cli_harness import assert_clean, started_pids, wait_status
     ros = cli.ros
+    params = derived_params(ARM, ros.tmp / "arm.yaml", **{SIM: {"autostart": False}})
     states = {j: ros.collect(f"{j}/state") for j in ("joint1", "joint2")}
     status = ros.collect(f"/{SIM}/status")
-    p = cli.launch("robot:=mujoco", "model:=two_link_arm")
+    p = cli.launch("robot:=mujoco", f"config:={params}")
+    ros.wait_matched([b.sub for b in states.values()] + [status.sub])
+    ros.call_trigger(f"/{SIM}/reset")
     wait_status(ros, status, lambda d: d[2] == 1.0, 180.0, "the arm's episode to end")
     ros.spin_until(lambda: all(len(b) and b[-1].data[0] == 3.0 for b in states.values()),
                    20.0, "the last sample")
@@ -286,7 +292,8 @@ def test_ros2_launch_mujoco_arm_reaches_both_targets_and_takes_a_new_setpoint(cl
         out = {}
         for j, r in targets.items():
             t, x = samples_by_time(states[j])
-            out[j] = float(abs(x[int(np.searchsorted(t, 2.0 - 1e-12)), 0] - r))
+            np.testing.assert_array_equal(t, np.arange(601) / 200.0, f"{j}: the samples")
+            out[j] = float(abs(x[400, 0] - r))
         return out
 
     err = error_at_tp({"joint1": 0.8, "joint2": -0.6})

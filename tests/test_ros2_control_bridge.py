@@ -260,10 +260,16 @@ def test_plant_joint_mode_drops_commands_a_forward_controller_rejects(ros):
 
 # -- ros2 launch pt_bringup pt_control.launch.py robot:=true (the real CLI, tests/cli_harness) --
 def test_ros2_launch_robot_runs_the_ros2_control_loop(cli):
+    """The shipped robot file with the plant's ``autostart: false``: the episode starts with
+    ``~/reset`` once this process's subscriptions are matched, so the first state is t = 0.
+    """
     from cli_harness import assert_clean, started_pids, wait_status
+    params = derived_params(ROBOT, cli.ros.tmp / "robot.yaml", plant={"autostart": False})
     state = cli.ros.collect("state")
     status = cli.ros.collect("/plant/status")
-    p = cli.launch("robot:=true")
+    p = cli.launch("robot:=true", f"config:={params}")
+    cli.ros.wait_matched([state.sub, status.sub])
+    cli.ros.call_trigger("/plant/reset")
     wait_status(cli.ros, status, lambda d: d[2] == 1.0, 180.0, "the robot episode to end")
     spin_for(cli.ros, 2.0)
     rc, _ = cli.interrupt(p)
@@ -276,7 +282,7 @@ def test_ros2_launch_robot_runs_the_ros2_control_loop(cli):
     norm = np.linalg.norm(x, axis=1)
     print(f"\nros2 launch robot:=true: {len(t)} states, ||x|| {norm[0]:.3g} -> {norm[-1]:.3g}")
     # as the DDS test above: real time, converged, not exact (measured 4e-9 here)
-    assert t[-1] > 5.5 and norm[0] > 0.9 and norm[-1] < 0.2 * norm[0]
+    assert t[0] == 0.0 and t[-1] > 5.5 and norm[0] > 0.9 and norm[-1] < 0.2 * norm[0]
 
 
 def test_ros2_launch_robot_refuses_an_example_and_a_loop_that_does_not_fit(cli):
