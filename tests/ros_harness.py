@@ -79,12 +79,7 @@ class RosTestEnv:
         ros_args += list(args)
         if ros_args:
             cmd += ["--ros-args"] + ros_args
-        log = open(self.tmp / f"{name or exe}.log", "w")
-        p = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                             start_new_session=True, preexec_fn=default_signals)
-        p.log_path = log.name  # type: ignore[attr-defined]
-        self.procs.append(p)
-        return p
+        return start_process(self, cmd, name or exe)
 
     def log(self, p: subprocess.Popen) -> str:
         """What a started process printed so far."""

@@ -46,8 +46,8 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
     from pt_bringup.demo import _statuses, _wait
     from pt_core.joint import BRIDGE
     from pt_core.robot import SIM
-    from pt_core.simulate import unique_samples
     from pt_ros_common.install import executable
+    from pt_ros_common.messages import samples_by_time
     from pt_ros_common.qos import DATA_QOS, STATUS_QOS
     from pt_ros_common.services import ready_and_settled
 
@@ -90,8 +90,7 @@ def _episode(procs, node, executor, params: Path, robot: dict, timeout: float) -
           30.0, "the last sample through the bridge", procs)
     _wait(node, executor, lambda: _statuses(diagnostics).get(f"/{BRIDGE}", {}).get("t")
           == str(last), 30.0, "the bridge's diagnostics", procs)
-    return {"states": {t: unique_samples([m.data[0] for m in b], [m.data[1:] for m in b])
-                       for t, b in boxes.items()},
+    return {"states": {t: samples_by_time(b) for t, b in boxes.items()},
             "commands": np.array([list(m.data) for m in commands]),
             "bridge": _statuses(diagnostics)[f"/{BRIDGE}"]}
 

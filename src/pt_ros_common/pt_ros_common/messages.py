@@ -20,9 +20,13 @@ import math
 from array import array
 from typing import Sequence
 
+import numpy as np
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
-__all__ = ["field_labels", "make_array", "parse_array", "MalformedMessage", "ArrayPublisher"]
+from pt_core.simulate import unique_samples
+
+__all__ = ["field_labels", "make_array", "parse_array", "samples_by_time", "MalformedMessage",
+           "ArrayPublisher"]
 
 
 class MalformedMessage(ValueError):
@@ -47,6 +51,16 @@ def make_array(t: float, values: Sequence[float], labels: Sequence[str]) -> Floa
         raise ValueError(f"labels {list(labels)} do not match {len(data)} data fields")
     dim = MultiArrayDimension(label=",".join(labels), size=len(data), stride=len(data))
     return Float64MultiArray(layout=MultiArrayLayout(dim=[dim], data_offset=0), data=data)
+
+
+def samples_by_time(msgs, strict: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Received Float64MultiArray messages of the wire convention (``data[0]`` the sample
+    time) as ``(t, values)``, one sample per time in time order, the first copy of each
+    (:func:`pt_core.simulate.unique_samples`; ``strict`` refuses a time repeated with other
+    values).  ``values`` has shape (N, fields - 1).
+    """
+    msgs = list(msgs)
+    return unique_samples([m.data[0] for m in msgs], [m.data[1:] for m in msgs], strict)
 
 
 class ArrayPublisher:

@@ -2,9 +2,9 @@
 
 :func:`executable` (from :mod:`pt_ros_common.install`) finds a node executable as ``ros2
 run`` does, :func:`derived_params` writes a copy of a parameter file with some values
-changed, :func:`samples_by_time` turns received messages of the wire convention into one
-sample per sample time, and :func:`check_node_interface` is the interface check of the node
-packages' own tests.
+changed, :func:`samples_by_time` (from :mod:`pt_ros_common.messages`) turns received
+messages of the wire convention into one sample per sample time, and
+:func:`check_node_interface` is the interface check of the node packages' own tests.
 (The ROS-free checks, e.g. the lint test, are in :mod:`pt_core.testing`.)
 """
 
@@ -13,14 +13,13 @@ from __future__ import annotations
 from contextlib import contextmanager
 from pathlib import Path
 
-import numpy as np
 import rclpy
 
 from pt_core.nodes import node_specs
-from pt_core.simulate import unique_samples
 
 from .domain import reserve_domain
 from .install import executable
+from .messages import samples_by_time
 
 __all__ = ["executable", "derived_params", "samples_by_time", "ros_context",
            "check_node_interface"]
@@ -42,16 +41,6 @@ def derived_params(base: Path | str, out: Path, **sections: dict) -> Path:
         doc.setdefault(key, {"ros__parameters": {}})["ros__parameters"].update(values)
     out.write_text(yaml.safe_dump(doc, sort_keys=False))
     return out
-
-
-def samples_by_time(msgs, strict: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Received Float64MultiArray messages of the wire convention (``data[0]`` the sample
-    time) as ``(t, values)``, one sample per time in time order, the first copy of each
-    (:func:`pt_core.simulate.unique_samples`; ``strict`` refuses a time repeated with other
-    values).  ``values`` has shape (N, fields - 1).
-    """
-    msgs = list(msgs)
-    return unique_samples([m.data[0] for m in msgs], [m.data[1:] for m in msgs], strict)
 
 
 @contextmanager
