@@ -10,9 +10,21 @@ ends at 2.6 s: a third of the paper's 6.5 s, the same law up to tp): under the d
 scheduling, with other suites running (load 7 on 2 cores), the plant missed up to a third
 of its periods and ||x|| at tp ranged from 2e-12 to divergence (74), so no bound would hold.
 A machine that refuses SCHED_FIFO skips.
+
+Even under SCHED_FIFO the machine is shared: a CI run once saw ||x|| = 0.029 at tp after two
+periods caught up, and periods lost on purpose (two FIFO 60 busy loops of 15 ms, at random,
+beside the run) gave 5e-10 to 0.017, set by how close to tp the last lost period came (the
+gains grow like 1/(tp - t); pt_core.realtime_sim agrees: one 10 ms stall 100 ms or more
+before tp costs nothing, 60 ms before it 3e-4).  So the bound is asserted when the loop kept
+its schedule over the last :data:`WINDOW` seconds before tp, read from the topics: every
+period there applied (``applied_control``) the control computed a fixed number of periods
+earlier (``control``), none caught up.  A run that lost it there skips with where and how;
+everything else is asserted in every run.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
@@ -24,6 +36,39 @@ from ros_harness import CONFIG, wait_diagnostics
 RATE_HZ = 250.0
 TP = 2.5
 DURATION = 2.6
+#: The bound holds when the loop kept its schedule over the last WINDOW s before tp (10 % of
+#: it; pt_core.realtime_sim: 60 random stalls of 2-30 ms, all before the window, gave at most
+#: 2.4e-9 against 1.7e-9 without).
+WINDOW = 0.25
+
+
+def schedule_lost(applied, control, t_from: float, t_to: float) -> str | None:
+    """Why the loop did not keep its schedule over [t_from, t_to), or None if it did.
+
+    Kept: the plant's ``applied_control`` samples there are one period apart (no period
+    caught up, none missed by the probe), and each applied the control stamped a fixed
+    number d of periods before it (found by its value on ``control``), one d for all.
+    """
+    ta, ua = samples_by_time(applied)
+    tc, uc = samples_by_time(control)
+    stamp = {float(u): t for t, u in zip(tc, uc[:, 0])}
+    sel = (ta >= t_from) & (ta < t_to)
+    k = np.rint(ta[sel] * RATE_HZ).astype(int)
+    missing = sorted(set(range(math.ceil(t_from * RATE_HZ - 1e-9),
+                               math.ceil(t_to * RATE_HZ - 1e-9))) - set(k.tolist()))
+    if missing:
+        return (f"{len(missing)} period(s) caught up or not received, the first at "
+                f"t = {missing[0] / RATE_HZ:.3f}")
+    delays = {}
+    for kj, u in zip(k, ua[sel, 0]):
+        t_c = stamp.get(float(u))
+        d = None if t_c is None else round(kj - t_c * RATE_HZ)
+        delays.setdefault(d, kj / RATE_HZ)
+    if None in delays or len(delays) > 1:
+        return "controls applied after " + ", ".join(
+            f"{'?' if d is None else d} period(s) (first at t = {t:.3f})"
+            for d, t in sorted(delays.items(), key=lambda kv: kv[1]))
+    return None
 
 
 def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
@@ -35,6 +80,8 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     state = ros.collect("state")
     control = ros.collect("control")
     status = ros.collect("/plant/status")
+    applied = ros.collect("applied_control")
+    applied = ros.collect("applied_control")
     diag = ros.collect("/diagnostics", DiagnosticArray)
     if composed:
         procs = [ros.start("pt_bringup", "pt_composed", params)]
@@ -43,7 +90,7 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
         if observer:
             procs.append(ros.start("pt_observer", "observer_node", params))
         procs.append(ros.start("pt_plant_sim", "plant_node", params))
-    ros.wait_matched([state.sub, control.sub, status.sub, diag.sub])
+    ros.wait_matched([state.sub, control.sub, status.sub, applied.sub, diag.sub])
     refused = [ros.log(p) for p in procs if "SCHED_FIFO 50 refused" in ros.log(p)]
     if refused:
         pytest.skip("SCHED_FIFO refused (no CAP_SYS_NICE): the bounds hold with it only")
@@ -64,22 +111,34 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     k_end = int(plant["k"])
     assert k_end == round(DURATION * RATE_HZ)
     assert t.size + int(plant["timer.caught_up_periods"]) >= k_end + 1 - 5  # probe may miss a few
+    ta, ua = samples_by_time(applied)
+    tc, uc = samples_by_time(control)
+    stamp = {float(v): tt for tt, v in zip(tc, uc[:, 0])}
+    dly = [round((tj - stamp[float(uj)]) * RATE_HZ) if float(uj) in stamp else -1
+           for tj, uj in zip(ta, ua[:, 0])]
+    from collections import Counter
+    late = [(round(tj, 3), d) for tj, d in zip(ta, dly) if tj < TP and d != 1]
+    print("delays", Counter(dly), "off-schedule", late[-12:], "applied", ta.size,
+          {k: v for k, v in plant.items() if k.startswith("timer")})
+    lost = schedule_lost(applied, control, TP - WINDOW, TP)
     print(f"{example} composed={composed}: ||x(t < tp)|| = {np.linalg.norm(x[i]):.3g}, "
-          f"caught up {plant['timer.caught_up_periods']}, samples {t.size}")
-    return float(np.linalg.norm(x[i])), float(np.linalg.norm(x[0])), ctl
+          f"caught up {plant['timer.caught_up_periods']}, samples {t.size}, "
+          f"schedule over the last {WINDOW} s: {lost or 'kept'}")
+    return float(np.linalg.norm(x[i])), float(np.linalg.norm(x[0])), ctl, lost
 
 
 @pytest.mark.parametrize("composed", [False, True], ids=["processes", "composed"])
 def test_example1_realtime_reaches_the_origin_by_tp(ros, composed):
-    at_tp, at_0, ctl = _realtime_run(ros, "example1_ntv", False, composed)
+    at_tp, at_0, ctl, lost = _realtime_run(ros, "example1_ntv", False, composed)
     assert at_0 > 1.0
     assert int(ctl["prediction.samples"]) > 0
-    # measured 1.70e-9 to 1.72e-9 in 6 runs (3 composed), load 5-8, on the plant's
-    # deadline clock; lockstep at 250 Hz with tp = 2.5 s: 1.679e-9. With tp = 6 s and the
-    # plant on an executor timer: once 3.0e-5 (composed, in a CI run of the whole suite), a
-    # late period near tp. The bound is 10x that worst case; the sharp figure is the
-    # benchmark's
-    assert at_tp < 3e-4
+    if lost:
+        pytest.skip(f"the loop lost its schedule within {WINDOW} s of tp ({lost}): "
+                    f"||x(tp)|| = {at_tp:.3g} is not judged")
+    # with the schedule kept: measured 1.70e-9 to 1.72e-9 in 26 runs (13 composed), two busy
+    # loops beside; also with periods lost earlier than the window; lockstep at 250 Hz with
+    # tp = 2.5 s: 1.679e-9.  The bound is 10x
+    assert at_tp < 1.7e-8
 
 
 # Example 2 (output feedback) in real time is not asserted here: before the plant reported
