@@ -135,13 +135,20 @@ def test_example1_bad_state_and_control_dropped_loop_unchanged(ros):
     lvl, msg, _ = wait_diagnostics(ros, diag, "/controller", counted(to_ctrl), 10.0,
                                    f"controller diagnostics to report {dict(to_ctrl)}")
     assert lvl == DiagnosticStatus.WARN[0] and "dropped" in msg
-    lvl, msg, v = wait_diagnostics(ros, diag, "/plant", counted(to_plant), 10.0,
-                                   f"plant diagnostics to report {dict(to_plant)}")
+
+    def past_and_unpublished(v) -> bool:
+        # the injected ones at least (a late answer to a re-sent sample counts there too)
+        return (int(v.get("events.control_for_past_sample", "0")) >= 4
+                and int(v.get("events.control_for_unpublished_sample", "0")) >= 2)
+
+    # one report with every count: a report can fall between the callbacks of one
+    # injection (a CI run matched one with the drops of both but 2 past-sample controls)
+    lvl, msg, v = wait_diagnostics(
+        ros, diag, "/plant", lambda lvl, msg, v: counted(to_plant)(lvl, msg, v)
+        and past_and_unpublished(v), 10.0,
+        f"plant diagnostics to report {dict(to_plant)}, 4 past and 2 unpublished samples")
     assert lvl == DiagnosticStatus.WARN[0] and "dropped" in msg
     assert v["dds.profiles_file"].endswith("fastdds_deep_history.xml")   # depth as asked
-    # the injected ones at least (a late answer to a re-sent sample counts there too)
-    assert int(v.get("events.control_for_past_sample", "0")) >= 4
-    assert int(v.get("events.control_for_unpublished_sample", "0")) >= 2
     print(f"\nplant: {msg!r} {dict(to_plant)}; controller: {dict(to_ctrl)}")
     assert alive(ros) == ["controller_node", "plant_node"]
     # the loop never saw them: identical to pt_core
