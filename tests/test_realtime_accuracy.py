@@ -14,8 +14,8 @@ A machine that refuses SCHED_FIFO skips.
 Even under SCHED_FIFO the machine is shared: a CI run once saw ||x|| = 0.029 at tp after two
 periods caught up, and periods lost on purpose (two FIFO 60 busy loops of 15 ms, at random,
 beside the run) gave 5e-10 to 0.017, set by how close to tp the last lost period came (the
-gains grow like 1/(tp - t); pt_core.realtime_sim agrees: one 10 ms stall 100 ms or more
-before tp costs nothing, 60 ms before it 3e-4).  So the bound is asserted when the loop kept
+gains grow like 1/(tp - t); pt_core.realtime_sim agrees: stalls that end 0.25 s or more
+before tp cost nothing, one 10 ms stall 60 ms before it 3.2e-4).  So the bound is asserted when the loop kept
 its schedule over the last :data:`WINDOW` seconds before tp, read from the topics: every
 period there applied (``applied_control``) the control computed a fixed number of periods
 earlier (``control``), none caught up.  A run that lost it there skips with where and how;
@@ -37,8 +37,8 @@ RATE_HZ = 250.0
 TP = 2.5
 DURATION = 2.6
 #: The bound holds when the loop kept its schedule over the last WINDOW s before tp (10 % of
-#: it; pt_core.realtime_sim: 60 random stalls of 2-30 ms, all before the window, gave at most
-#: 2.4e-9 against 1.7e-9 without).
+#: it): pt_core.realtime_sim, stalls of 2-30 ms that all end before the window cost at most
+#: 1.26x, one 10 ms stall 60 ms before tp 1.9e5x (src/pt_core/test/test_realtime_sim.py).
 WINDOW = 0.25
 
 

@@ -31,7 +31,7 @@ __all__ = ["RealtimeTiming", "RealtimeRun", "simulate_realtime"]
 class RealtimeTiming:
     """How long things take (s): each draw is ``base + Exp(mean)``, plus with probability
     ``p_slow`` an extra ``Exp(slow)``; machine stalls come at ``stall_rate`` per second and
-    last ``Exp(stall_mean)``: nothing runs during one.
+    last ``Exp(stall_mean)``, and at the times ``stalls`` gives: nothing runs during one.
 
     Attributes
     ----------
@@ -44,7 +44,9 @@ class RealtimeTiming:
     p_slow, slow : float
         Occasional extra delay of any draw (preemption).
     stall_rate, stall_mean : float
-        Machine stalls.
+        Machine stalls at random.
+    stalls : tuple of (float, float)
+        Machine stalls ``(start, end)`` (s of the episode) besides the random ones.
     seed : int
         Of the random generator: the same seed, the same timing.
     """
@@ -56,6 +58,7 @@ class RealtimeTiming:
     slow: float = 1e-3
     stall_rate: float = 0.0
     stall_mean: float = 2e-3
+    stalls: tuple = ()
     seed: int = 0
 
 
@@ -70,6 +73,10 @@ class _Clock:
         while timing.stall_rate > 0.0 and now < duration + 1.0:
             now += self.rng.exponential(1.0 / timing.stall_rate)
             self.stalls.append((now, now + self.rng.exponential(timing.stall_mean)))
+        for a, b in timing.stalls:
+            if not (math.isfinite(a) and math.isfinite(b) and 0.0 <= a <= b):
+                raise ValueError(f"stalls: ({a}, {b}) is not an interval of times >= 0")
+        self.stalls = sorted(self.stalls + [(float(a), float(b)) for a, b in timing.stalls])
 
     def defer(self, when: float) -> float:
         """``when``, or the end of the stall it falls into."""

@@ -93,3 +93,35 @@ def test_output_feedback_needs_the_control_the_plant_applied(configs):
     with_report = _norm(cfg, PROFILES["quiet"], ex, compensation="none")
     by_stamp = _norm(cfg, PROFILES["quiet"], ex, compensation="none", report=False)
     assert with_report < 1e-2 * by_stamp
+
+
+def test_a_stall_costs_the_prescribed_time_only_close_to_tp(example_path):
+    """Example 1 at 250 Hz with tp = 2.5 s, the run of tests/test_realtime_accuracy.py, whose
+    bound is judged when the loop kept its schedule over the last 0.25 s before tp: machine
+    stalls (2-30 ms, 1 to 29 of them) that all end before tp - 0.25 s leave ||x|| at tp as
+    without them, one 10 ms stall 60 ms before tp does not.  Measured (compensated, quiet
+    timing otherwise): 1.70e-9 without stalls, the 12 sets of stalls at most 1.26x that;
+    the late stall 3.2e-4 (1.9e5x), without compensation 9.3e-4.
+    """
+    cfg = ClosedLoopConfig.from_file(example_path("example1_ntv"))
+    cfg.plant["rate_hz"] = cfg.controller["rate_hz"] = 250.0
+    cfg.controller["tp"] = 2.5
+
+    def norm(stalls, **kw) -> float:
+        timing = RealtimeTiming(stalls=tuple(stalls))
+        return simulate_realtime(cfg, timing, 2.6, **kw).norm_before(2.5)
+
+    base = norm([])
+    assert base < 2e-9
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for _ in range(12):
+        starts = np.sort(rng.uniform(0.05, 2.22, rng.integers(1, 30)))
+        stalls = [(s, min(s + rng.uniform(0.002, 0.03), 2.25)) for s in starts]
+        worst = max(worst, norm(stalls))
+    assert worst <= 2.0 * base, f"{worst:.3g} with stalls before tp - 0.25 s, {base:.3g} without"
+    late = [(2.441, 2.451)]
+    assert norm(late) > 2e4 * base
+    assert norm(late, compensation="none") > 2e4 * base
+    with pytest.raises(ValueError, match="stalls"):
+        norm([(1.0, 0.5)])
