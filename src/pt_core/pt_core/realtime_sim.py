@@ -79,12 +79,14 @@ class _Clock:
         self.stalls = sorted(self.stalls + [(float(a), float(b)) for a, b in timing.stalls])
 
     def defer(self, when: float) -> float:
-        """``when``, or the end of the stall it falls into."""
+        """``when``, or the end of the stalls it falls into (two may overlap: the end of
+        one can be inside the next).
+        """
         for a, b in self.stalls:
             if a > when:
                 break
             if when < b:
-                return b
+                when = b
         return when
 
     def draw(self, base_mean: tuple) -> float:

@@ -55,11 +55,11 @@ SEEDS = (0, 1)
 def test_compensation_is_never_worse_than_none(configs, example, profile):
     """The defaults (``latency.compensation: model``, ``latency.settle``) against
     ``latency.compensation: none``, the plant reporting its control in both, seed by seed.
-    Measured over seeds 0-7 (compensated / none): Example 1 quiet 2.0e-5 to 1.4e-3, loaded
-    6.9e-5 to 0.18; Example 2 quiet 0.67 to 0.92, loaded 1 (the delay never stayed the same
-    for latency.settle controls: no prediction, as without it).  With latency.settle 1 (the
-    horizon following every measured delay) Example 1 loaded was worse than none on 2 of 8
-    seeds and Example 2 on 6 of 8 (docs/realtime.md).
+    Measured over seeds 0-7 (compensated / none, benchmarks/bench_compensation.py): Example 1
+    quiet 8.3e-4 to 4.7e-3, loaded 2.9e-5 to 0.04; Example 2 quiet 0.67 to 0.92, loaded 1 (the
+    delay never stayed the same for latency.settle controls: no prediction, as without it).
+    With latency.settle 1 (the horizon following every measured delay) Example 1 loaded was
+    worse than none on 2 of 8 seeds and Example 2 on 6 of 8 (docs/realtime.md).
     """
     cfg = configs[example]
     for seed in SEEDS:
