@@ -15,11 +15,11 @@ Even under SCHED_FIFO the machine is shared: a CI run once saw ||x|| = 0.029 at 
 periods caught up, and periods lost on purpose (two FIFO 60 busy loops of 15 ms, at random,
 beside the run) gave 5e-10 to 0.017, set by how close to tp the last lost period came (the
 gains grow like 1/(tp - t); pt_core.realtime_sim agrees: stalls that end 0.25 s or more
-before tp cost nothing, one 10 ms stall 60 ms before it 3.2e-4).  So the bound is asserted when the loop kept
-its schedule over the last :data:`WINDOW` seconds before tp, read from the topics: every
-period there applied (``applied_control``) the control computed a fixed number of periods
-earlier (``control``), none caught up.  A run that lost it there skips with where and how;
-everything else is asserted in every run.
+before tp cost nothing, one 10 ms stall 60 ms before it 3.2e-4).  So the bound is asserted
+when the loop kept its schedule over the last :data:`WINDOW` seconds before tp, read from
+the topics: every period there applied (``applied_control``) the control computed a fixed
+number of periods earlier (``control``), none caught up.  A run that lost it there skips
+with where and how; everything else is asserted in every run.
 """
 
 from __future__ import annotations
@@ -81,7 +81,6 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     control = ros.collect("control")
     status = ros.collect("/plant/status")
     applied = ros.collect("applied_control")
-    applied = ros.collect("applied_control")
     diag = ros.collect("/diagnostics", DiagnosticArray)
     if composed:
         procs = [ros.start("pt_bringup", "pt_composed", params)]
@@ -111,15 +110,6 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     k_end = int(plant["k"])
     assert k_end == round(DURATION * RATE_HZ)
     assert t.size + int(plant["timer.caught_up_periods"]) >= k_end + 1 - 5  # probe may miss a few
-    ta, ua = samples_by_time(applied)
-    tc, uc = samples_by_time(control)
-    stamp = {float(v): tt for tt, v in zip(tc, uc[:, 0])}
-    dly = [round((tj - stamp[float(uj)]) * RATE_HZ) if float(uj) in stamp else -1
-           for tj, uj in zip(ta, ua[:, 0])]
-    from collections import Counter
-    late = [(round(tj, 3), d) for tj, d in zip(ta, dly) if tj < TP and d != 1]
-    print("delays", Counter(dly), "off-schedule", late[-12:], "applied", ta.size,
-          {k: v for k, v in plant.items() if k.startswith("timer")})
     lost = schedule_lost(applied, control, TP - WINDOW, TP)
     print(f"{example} composed={composed}: ||x(t < tp)|| = {np.linalg.norm(x[i]):.3g}, "
           f"caught up {plant['timer.caught_up_periods']}, samples {t.size}, "
@@ -135,9 +125,9 @@ def test_example1_realtime_reaches_the_origin_by_tp(ros, composed):
     if lost:
         pytest.skip(f"the loop lost its schedule within {WINDOW} s of tp ({lost}): "
                     f"||x(tp)|| = {at_tp:.3g} is not judged")
-    # with the schedule kept: measured 1.70e-9 to 1.72e-9 in 26 runs (13 composed), two busy
-    # loops beside; also with periods lost earlier than the window; lockstep at 250 Hz with
-    # tp = 2.5 s: 1.679e-9.  The bound is 10x
+    # with the schedule kept: measured 1.70e-9 to 1.73e-9 in 27 runs (half composed), most
+    # with two busy loops beside, one with FIFO bursts that lost periods before the window;
+    # lockstep at 250 Hz with tp = 2.5 s: 1.679e-9.  The bound is 10x
     assert at_tp < 1.7e-8
 
 
