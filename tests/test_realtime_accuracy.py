@@ -13,9 +13,9 @@ A machine that refuses SCHED_FIFO skips.
 
 Even under SCHED_FIFO the machine is shared: a CI run once saw ||x|| = 0.029 at tp after two
 periods caught up, and periods lost on purpose (two FIFO 60 busy loops of 15 ms, at random,
-beside the run) gave 5e-10 to 0.017, set by how close to tp the last lost period came (the
+beside the run) gave 5e-10 to 0.017, the worst with a period lost 48 ms before tp (the
 gains grow like 1/(tp - t); pt_core.realtime_sim agrees: stalls that end 0.25 s or more
-before tp cost nothing, one 10 ms stall 60 ms before it 3.2e-4).  So the bound is asserted
+before tp cost at most 1.26x, one 10 ms stall 60 ms before it 3.2e-4).  So the bound is asserted
 when the loop kept its schedule over the last :data:`WINDOW` seconds before tp, read from
 the topics: every period there applied (``applied_control``) the control computed a fixed
 number of periods earlier (``control``), none caught up.  A run that lost it there skips
