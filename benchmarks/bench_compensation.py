@@ -18,10 +18,13 @@ before) at 1 kHz, for each timing profile and seed, in these variants:
     (``latency.settle`` 1), the observer by the stamps (the compensation before the report);
 ``model_settle1``
     with the report, the horizon following every measured delay;
-``model`` (the defaults)
+``model``
     with the report, ``latency.settle`` 20;
 ``model_periods2``
-    with the report, a fixed horizon of 2 periods (too long where the loop takes one).
+    with the report, a fixed horizon of 2 periods (too long where the loop takes one);
+``plan`` (the default)
+    the controller sends plans of ``latency.plan_steps`` (20) controls, the plant applies
+    each sample's entry.
 
 Prints, per example, profile and variant, the median, min and max of ||x|| at the last
 sample before tp and of its ratio to ``none`` (same seed), and on how many seeds it is
@@ -56,8 +59,9 @@ VARIANTS = {
     "none_by_stamp": dict(compensation="none", report=False),
     "model_no_report": dict(report=False, settle=1),
     "model_settle1": dict(settle=1),
-    "model": {},
+    "model": dict(compensation="model"),
     "model_periods2": dict(periods=2),
+    "plan": dict(compensation="plan"),
 }
 
 EXAMPLES = {"example1_ntv": 0.0, "example2_output_feedback": 3.5}   # real time from
@@ -73,6 +77,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--profile", action="append", choices=sorted(PROFILES))
+    ap.add_argument("--variant", action="append", choices=list(VARIANTS),
+                    help="only these (none, the reference, always)")
     a = ap.parse_args(argv)
     from pt_core.config import ClosedLoopConfig
     from pt_core.realtime_sim import RealtimeTiming, simulate_realtime
@@ -80,10 +86,12 @@ def main(argv=None) -> int:
     for example, start in EXAMPLES.items():
         cfg = ClosedLoopConfig.from_file(str(ROOT / "src/pt_bringup/config" / f"{example}.yaml"))
         for profile in a.profile or PROFILES:
-            norms = {v: [] for v in VARIANTS}
+            variants = {v: kw for v, kw in VARIANTS.items()
+                        if not a.variant or v == "none" or v in a.variant}
+            norms = {v: [] for v in variants}
             for seed in range(a.seeds):
                 timing = RealtimeTiming(seed=seed, **PROFILES[profile])
-                for v, kw in VARIANTS.items():
+                for v, kw in variants.items():
                     run = simulate_realtime(cfg, timing, DURATION, start=start, **kw)
                     norms[v].append(run.norm_before(TP))
             ref = norms["none"]

@@ -5,7 +5,8 @@
 
 Each case runs Example 1 (state feedback) or Example 2 (output feedback, observer) in
 real time at 1 kHz (``lockstep: false``) as separate node processes, or all nodes in one
-process (``pt_composed``), with the controller's ``latency.compensation`` (none | model),
+process (``pt_composed``), with the controller's ``latency.compensation`` (``auto``, the
+default: plans on the state, none on an estimate | plan | none | model),
 ``trigger`` (input | timer) and ``sched_priority``.  The nodes of a case are started once
 and run ``--episodes`` episodes (default 5), each begun by the plant's ``~/reset``
 after each the controller and the observer are reset too: the controller does not
@@ -47,30 +48,36 @@ CASES = {
     # name: (example, controller parameters, composed, sched_priority)
     "ex1_none_timer": ("ex1", {"latency.compensation": "none", "trigger": "timer"}, False, 0),
     "ex1_none_input": ("ex1", {"latency.compensation": "none"}, False, 0),
+    "ex1_auto_input": ("ex1", {}, False, 0),   # the defaults: plans on the state
     "ex1_model_timer": ("ex1", {"latency.compensation": "model", "trigger": "timer"}, False, 0),
     "ex1_model_input": ("ex1", {"latency.compensation": "model"}, False, 0),
     "ex1_model1_input": ("ex1", {"latency.compensation": "model", "latency.periods": 1},
                          False, 0),
     "ex2_none_input": ("ex2", {"latency.compensation": "none"}, False, 0),
     "ex2_model_input": ("ex2", {"latency.compensation": "model"}, False, 0),
+    "ex2_plan_input": ("ex2", {"latency.compensation": "plan"}, False, 0),
     # as on a robot: every node SCHED_FIFO 50 (docs/realtime.md)
     "ex1_none_fifo50": ("ex1", {"latency.compensation": "none"}, False, 50),
+    "ex1_auto_fifo50": ("ex1", {}, False, 50),
     "ex1_model_fifo50": ("ex1", {"latency.compensation": "model"}, False, 50),
     "ex2_none_fifo50": ("ex2", {"latency.compensation": "none"}, False, 50),
     "ex2_model_fifo50": ("ex2", {"latency.compensation": "model"}, False, 50),
     "ex1_none_composed": ("ex1", {"latency.compensation": "none"}, True, 0),
+    "ex1_auto_composed": ("ex1", {}, True, 0),
     "ex1_model_composed": ("ex1", {"latency.compensation": "model"}, True, 0),
+    # the defaults on an estimate are no compensation (auto): none is the default case
     "ex2_none_composed": ("ex2", {"latency.compensation": "none"}, True, 0),
     "ex2_model_composed": ("ex2", {"latency.compensation": "model"}, True, 0),
+    "ex2_plan_composed": ("ex2", {"latency.compensation": "plan"}, True, 0),
     "ex2_none_composed_fifo50": ("ex2", {"latency.compensation": "none"}, True, 50),
     "ex2_model_composed_fifo50": ("ex2", {"latency.compensation": "model"}, True, 50),
 }
 
-#: The cases of ``--quick`` and of run.py's summary rows: each compensated case with its
-#: uncompensated reference; Example 1 as separate processes, Example 2 in one process.
-QUICK = ("ex1_none_input", "ex1_model_input", "ex1_none_fifo50", "ex1_model_fifo50",
-         "ex2_none_composed", "ex2_model_composed", "ex2_none_composed_fifo50",
-         "ex2_model_composed_fifo50")
+#: The cases of ``--quick`` and of run.py's summary rows: Example 1 with the defaults and
+#: its uncompensated reference, as separate processes; Example 2 in one process, where the
+#: defaults are no compensation (``auto`` on an estimate), so its case is its own reference.
+QUICK = ("ex1_none_input", "ex1_auto_input", "ex1_none_fifo50", "ex1_auto_fifo50",
+         "ex2_none_composed", "ex2_none_composed_fifo50")
 
 #: Figures of an episode summarised over the episodes of a case.
 FIGURES = ("norm_x_at_tp", "matched", "samples", "latency.p50_ms", "latency.p99_ms",
@@ -201,12 +208,15 @@ def summarise(episodes: list[dict]) -> dict:
 
 def _rows(names: list[str]) -> list[list[str]]:
     """The cases grouped by summary row: a compensated case with the case before it when that
-    is its uncompensated reference (same name with ``none``), else alone.
+    is its uncompensated reference (same name with ``none`` for ``auto``, ``model`` or
+    ``plan``), else alone.
     """
     groups: list[list[str]] = []
     for name in names:
-        if groups and groups[-1][-1] == name.replace("_model", "_none", 1) and \
-                len(groups[-1]) == 1:
+        ref = name
+        for mode in ("_auto", "_model", "_plan"):
+            ref = ref.replace(mode, "_none", 1)
+        if groups and ref != name and groups[-1][-1] == ref and len(groups[-1]) == 1:
             groups[-1].append(name)
         else:
             groups.append([name])

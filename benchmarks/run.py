@@ -189,15 +189,17 @@ def timer_rows(loop: dict) -> list[dict]:
     return rows
 
 
-#: Accuracy rows: (figure, compensated case, its uncompensated reference, target key).
+#: Accuracy rows: (figure, the defaults' case, its uncompensated reference, target key).  On
+#: Example 2 the defaults are no compensation (``latency.compensation: auto`` on an
+#: estimate): the case is its own reference.
 ACCURACY = (
-    ("realtime Example 1 norm_x_at_tp", "ex1_model_input", "ex1_none_input",
+    ("realtime Example 1 norm_x_at_tp", "ex1_auto_input", "ex1_none_input",
      "realtime_ex1_norm"),
-    ("realtime Example 2 norm_x_at_tp", "ex2_model_composed", "ex2_none_composed",
+    ("realtime Example 2 norm_x_at_tp", "ex2_none_composed", "ex2_none_composed",
      "realtime_ex2_norm"),
-    ("realtime Example 1 norm_x_at_tp, sched_priority 50", "ex1_model_fifo50",
+    ("realtime Example 1 norm_x_at_tp, sched_priority 50", "ex1_auto_fifo50",
      "ex1_none_fifo50", "realtime_ex1_norm"),
-    ("realtime Example 2 norm_x_at_tp, sched_priority 50", "ex2_model_composed_fifo50",
+    ("realtime Example 2 norm_x_at_tp, sched_priority 50", "ex2_none_composed_fifo50",
      "ex2_none_composed_fifo50", "realtime_ex2_norm_fifo"),
 )
 
@@ -235,7 +237,7 @@ def realtime_rows(result: dict) -> list[dict]:
                 rows.append(_row(f"{what} {name}{suffix}", m, "samples",
                                  "without compensation", _median(off, key)[0],
                                  spread=m_spread))
-    lat, lat_spread = _median(rt.get("ex2_model_composed", {}), "latency.p99_ms")
+    lat, lat_spread = _median(rt.get("ex2_none_composed", {}), "latency.p99_ms")
     if lat is not None:
         rows.append(_row("realtime Example 2 composed latency p99", lat, "ms",
                          **_judged("realtime_latency_ms", lat), spread=lat_spread))

@@ -166,12 +166,11 @@ def _case(norm: float, matched: int, latency_p99: float = 0.9) -> dict:
 
 #: MET with the real-time figures (bench_realtime.py, the composed loop), every target met.
 MET_RT = copy.deepcopy(MET)
-MET_RT["realtime"] = {"ex1_model_input": _case(1e-8, 6400), "ex1_none_input": _case(1e-6, 6300),
-                      "ex1_model_fifo50": _case(1e-9, 6450), "ex1_none_fifo50": _case(1e-9, 6440),
-                      "ex2_model_composed": _case(1e-3, 6200, 0.99),
-                      "ex2_none_composed": _case(2e-3, 6100),
-                      "ex2_model_composed_fifo50": _case(1e-4, 6500),
-                      "ex2_none_composed_fifo50": _case(1e-3, 6500)}
+MET_RT["realtime"] = {"ex1_auto_input": _case(1e-8, 6400), "ex1_none_input": _case(1e-6, 6300),
+                      "ex1_auto_fifo50": _case(1e-9, 6450), "ex1_none_fifo50": _case(1e-9, 6440),
+                      # Example 2's defaults are no compensation: its case is its reference
+                      "ex2_none_composed": _case(1e-3, 6200, 0.99),
+                      "ex2_none_composed_fifo50": _case(1e-4, 6500)}
 MET_RT["loop"]["realtime_1000hz"] = _realtime(0.24, 0.0048) | {
     "ratio_to_bare": {"jitter_p99_ms": {"median": 1.5, "min": 1.1, "max": 2.0, "n": 5},
                       "missed_fraction": {"median": 1.2, "min": 0.9, "max": 1.6, "n": 5}},
@@ -195,8 +194,10 @@ def test_realtime_rows_medians_references_and_paired_ratios(run):
     ex1 = rows["realtime Example 1 norm_x_at_tp"]
     assert (ex1["value"], ex1["reference_value"]) == (1e-8, 1e-6)
     assert ex1["spread"] == (0.5e-8, 2e-8) and ex1["reference_spread"] == (0.5e-6, 2e-6)
+    ex2 = rows["realtime Example 2 norm_x_at_tp"]
+    assert (ex2["value"], ex2["reference_value"], ex2["ratio"]) == (1e-3, 1e-3, 1.0)
     assert rows["realtime Example 2 matched samples"]["value"] == 6200
-    assert rows["realtime Example 2 matched samples"]["reference_value"] == 6100
+    assert rows["realtime Example 2 matched samples"]["reference_value"] == 6200
     assert rows["realtime Example 2 matched samples, sched_priority 50"]["value"] == 6500
     # the timer rows are judged on the median of the paired ratios, not on the medians'
     jit = rows["realtime_1000hz jitter p99"]
@@ -206,15 +207,15 @@ def test_realtime_rows_medians_references_and_paired_ratios(run):
 
 
 @pytest.mark.parametrize("path, value, figure", [
-    ("realtime/ex1_model_input/summary/norm_x_at_tp/median", 1.01e-8,
+    ("realtime/ex1_auto_input/summary/norm_x_at_tp/median", 1.01e-8,
      "realtime Example 1 norm_x_at_tp"),
-    ("realtime/ex1_model_fifo50/summary/norm_x_at_tp/median", 1.01e-9,   # over its reference
+    ("realtime/ex1_auto_fifo50/summary/norm_x_at_tp/median", 1.01e-9,   # over its reference
      "realtime Example 1 norm_x_at_tp, sched_priority 50"),
-    ("realtime/ex2_model_composed/summary/norm_x_at_tp/median", 1.01e-3,
+    ("realtime/ex2_none_composed/summary/norm_x_at_tp/median", 1.01e-3,
      "realtime Example 2 norm_x_at_tp"),
-    ("realtime/ex2_model_composed_fifo50/summary/norm_x_at_tp/median", 1.01e-4,
+    ("realtime/ex2_none_composed_fifo50/summary/norm_x_at_tp/median", 1.01e-4,
      "realtime Example 2 norm_x_at_tp, sched_priority 50"),
-    ("realtime/ex2_model_composed/summary/latency.p99_ms/median", 1.0,
+    ("realtime/ex2_none_composed/summary/latency.p99_ms/median", 1.0,
      "realtime Example 2 composed latency p99"),
     ("loop/realtime_1000hz/ratio_to_bare/jitter_p99_ms/median", 1.51,
      "realtime_1000hz jitter p99"),

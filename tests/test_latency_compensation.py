@@ -25,7 +25,8 @@ def test_bad_inputs_fall_back_without_prediction_and_are_counted(ros):
                             **{"/**": {"lockstep": False}},
                             # settle 1: every on-time sample is predicted (the probe plays a
                             # plant without applied_control: the delay from the arrivals)
-                            controller={"input_timeout": 0.0, "latency.settle": 1})
+                            controller={"input_timeout": 0.0, "latency.settle": 1,
+                                        "latency.compensation": "model"})
     control = ros.collect("control")
     diag = ros.collect("/diagnostics", DiagnosticArray)
     ros.start("pt_controller", "controller_node", params)

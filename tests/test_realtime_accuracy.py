@@ -4,27 +4,25 @@ No timing is asserted: the assertion is on ||x|| at the last sample before tp, w
 that a loaded machine still meets (the measured values are written beside each bound; the
 1 kHz figures, medians of episodes with and without compensation, are in
 benchmarks/bench_realtime.py and docs/BENCHMARKS.md).  Each run uses the defaults of real
-time (``trigger: input``, ``latency.compensation: model``) at 250 Hz with
-``sched_priority: 50``, as on a robot (docs/realtime.md), and tp = 2.5 s (the episode
-ends at 2.6 s: a third of the paper's 6.5 s, the same law up to tp): under the default
-scheduling, with other suites running (load 7 on 2 cores), the plant missed up to a third
-of its periods and ||x|| at tp ranged from 2e-12 to divergence (74), so no bound would hold.
-A machine that refuses SCHED_FIFO skips.
+time (``trigger: input``, ``latency.compensation: auto``: plans, on the state) at 250 Hz
+with ``sched_priority: 50``, as on a robot (docs/realtime.md), and tp = 2.5 s (the episode
+ends at 2.6 s: a third of the paper's 6.5 s, the same law up to tp).  A machine that
+refuses SCHED_FIFO skips.
 
-Even under SCHED_FIFO the machine is shared: a CI run once saw ||x|| = 0.029 at tp after two
-periods caught up, and periods lost on purpose (two FIFO 60 busy loops of 15 ms, at random,
-beside the run) gave 5e-10 to 0.017, the worst with a period lost 48 ms before tp (the
-gains grow like 1/(tp - t); pt_core.realtime_sim agrees: stalls that end 0.25 s or more
-before tp cost at most 1.26x, one 10 ms stall 60 ms before it 3.2e-4).  So the bound is asserted
-when the loop kept its schedule over the last :data:`WINDOW` seconds before tp, read from
-the topics: every period there applied (``applied_control``) the control computed a fixed
-number of periods earlier (``control``), none caught up.  A run that lost it there skips
-with where and how; everything else is asserted in every run.
+Even under SCHED_FIFO the machine is shared and loses periods (a CI run once saw two caught
+up; two FIFO 60 busy loops of 15 ms beside the run lose more).  Before plans a period lost
+close to tp cost the prescribed time (the gains grow like 1/(tp - t): 0.029 in that CI run,
+up to 0.017 with the busy loops); with plans the plant applies the entry of each period,
+also of the periods it caught up, so the loop is lockstep's as long as a plan reaches the
+plant within ``latency.plan_steps`` periods (pt_core.realtime_sim: a 70 ms stall 30 ms
+before tp costs nothing).  So the bound is asserted when, over the last :data:`WINDOW`
+seconds before tp, every period the plant reported applied its own entry of a plan the
+controller sent, read from the topics (``applied_control`` against ``control_plan``); a run
+in which the plant ran out of plan there skips with where; the rest is asserted in every
+run.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
@@ -36,38 +34,28 @@ from ros_harness import CONFIG, wait_diagnostics
 RATE_HZ = 250.0
 TP = 2.5
 DURATION = 2.6
-#: The bound holds when the loop kept its schedule over the last WINDOW s before tp (10 % of
-#: it): pt_core.realtime_sim, stalls of 2-30 ms that all end before the window cost at most
-#: 1.26x, one 10 ms stall 60 ms before tp 1.9e5x (src/pt_core/test/test_realtime_sim.py).
+#: The bound holds when the plant applied a plan's entries over the last WINDOW s before tp
+#: (10 % of it): the gains are largest there.
 WINDOW = 0.25
 
 
-def schedule_lost(applied, control, t_from: float, t_to: float) -> str | None:
-    """Why the loop did not keep its schedule over [t_from, t_to), or None if it did.
-
-    Kept: the plant's ``applied_control`` samples there are one period apart (no period
-    caught up, none missed by the probe), and each applied the control stamped a fixed
-    number d of periods before it (found by its value on ``control``), one d for all.
+def plan_not_applied(applied, plans, t_from: float, t_to: float) -> str | None:
+    """Why some period the plant reported over [t_from, t_to) did not apply its own entry of
+    a plan (``control_plan``: t, u1..um, u_j for the sample j periods after t), or None.
     """
+    entries: dict = {}   # k -> the values the plans sent for sample k
+    for msg in plans:
+        ks = round(msg.data[0] * RATE_HZ)
+        for j, u in enumerate(msg.data[1:], start=1):
+            entries.setdefault(ks + j, set()).add(float(u))
     ta, ua = samples_by_time(applied)
-    tc, uc = samples_by_time(control)
-    stamp = {float(u): t for t, u in zip(tc, uc[:, 0])}
     sel = (ta >= t_from) & (ta < t_to)
-    k = np.rint(ta[sel] * RATE_HZ).astype(int)
-    missing = sorted(set(range(math.ceil(t_from * RATE_HZ - 1e-9),
-                               math.ceil(t_to * RATE_HZ - 1e-9))) - set(k.tolist()))
-    if missing:
-        return (f"{len(missing)} period(s) caught up or not received, the first at "
-                f"t = {missing[0] / RATE_HZ:.3f}")
-    delays = {}
-    for kj, u in zip(k, ua[sel, 0]):
-        t_c = stamp.get(float(u))
-        d = None if t_c is None else round(kj - t_c * RATE_HZ)
-        delays.setdefault(d, kj / RATE_HZ)
-    if None in delays or len(delays) > 1:
-        return "controls applied after " + ", ".join(
-            f"{'?' if d is None else d} period(s) (first at t = {t:.3f})"
-            for d, t in sorted(delays.items(), key=lambda kv: kv[1]))
+    if not sel.any():
+        return "no applied_control received there"
+    for t, u in zip(ta[sel], ua[sel, 0]):
+        if float(u) not in entries.get(round(t * RATE_HZ), ()):
+            return (f"the control applied from t = {t:.3f} is no plan's entry for it (the "
+                    "plant ran out of plan, or the probe missed the plan)")
     return None
 
 
@@ -81,6 +69,7 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     control = ros.collect("control")
     status = ros.collect("/plant/status")
     applied = ros.collect("applied_control")
+    plans = ros.collect("control_plan")
     diag = ros.collect("/diagnostics", DiagnosticArray)
     if composed:
         procs = [ros.start("pt_bringup", "pt_composed", params)]
@@ -89,7 +78,7 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
         if observer:
             procs.append(ros.start("pt_observer", "observer_node", params))
         procs.append(ros.start("pt_plant_sim", "plant_node", params))
-    ros.wait_matched([state.sub, control.sub, status.sub, applied.sub, diag.sub])
+    ros.wait_matched([state.sub, control.sub, status.sub, applied.sub, plans.sub, diag.sub])
     refused = [ros.log(p) for p in procs if "SCHED_FIFO 50 refused" in ros.log(p)]
     if refused:
         pytest.skip("SCHED_FIFO refused (no CAP_SYS_NICE): the bounds hold with it only")
@@ -97,8 +86,8 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     ros.spin_until(lambda: bool(status) and status[-1].data[2] == 1.0, 90.0,
                    f"the real-time episode of {example} to finish")
     _, _, ctl = wait_diagnostics(ros, diag, "/controller",
-                                 lambda lvl, msg, v: int(v.get("prediction.samples", 0)) > 0,
-                                 10.0, "the controller's prediction count")
+                                 lambda lvl, msg, v: int(v.get("plan.sent", 0)) > 0,
+                                 10.0, "the controller's count of plans")
     _, _, plant = wait_diagnostics(ros, diag, "/plant",
                                    lambda lvl, msg, v: v.get("done") == "True",
                                    10.0, "the plant's diagnostics after the episode")
@@ -110,10 +99,10 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
     k_end = int(plant["k"])
     assert k_end == round(DURATION * RATE_HZ)
     assert t.size + int(plant["timer.caught_up_periods"]) >= k_end + 1 - 5  # probe may miss a few
-    lost = schedule_lost(applied, control, TP - WINDOW, TP)
+    lost = plan_not_applied(applied, plans, TP - WINDOW, TP)
     print(f"{example} composed={composed}: ||x(t < tp)|| = {np.linalg.norm(x[i]):.3g}, "
           f"caught up {plant['timer.caught_up_periods']}, samples {t.size}, "
-          f"schedule over the last {WINDOW} s: {lost or 'kept'}")
+          f"plans over the last {WINDOW} s: {lost or 'applied'}")
     return float(np.linalg.norm(x[i])), float(np.linalg.norm(x[0])), ctl, lost
 
 
@@ -121,9 +110,9 @@ def _realtime_run(ros, example: str, observer: bool, composed: bool = False):
 def test_example1_realtime_reaches_the_origin_by_tp(ros, composed):
     at_tp, at_0, ctl, lost = _realtime_run(ros, "example1_ntv", False, composed)
     assert at_0 > 1.0
-    assert int(ctl["prediction.samples"]) > 0
+    assert int(ctl["plan.sent"]) > 0
     if lost:
-        pytest.skip(f"the loop lost its schedule within {WINDOW} s of tp ({lost}): "
+        pytest.skip(f"the plant did not apply plans within {WINDOW} s of tp ({lost}): "
                     f"||x(tp)|| = {at_tp:.3g} is not judged")
     # with the schedule kept: measured 1.70e-9 to 1.73e-9 in 27 runs (half composed), most
     # with two busy loops beside, one with FIFO bursts that lost periods before the window;

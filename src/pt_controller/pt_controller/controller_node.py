@@ -3,7 +3,10 @@
 Subscribes ``state`` (or ``state_estimate`` when ``feedback: state_estimate``,
 Theorem 2), publishes ``control`` ("t,u": the sample time of the input it was
 computed from, and u), ``~/status`` ("t,phase,mu,u,u_raw,saturated,stale") and
-``/diagnostics``; ``~/reset`` (std_srvs/Trigger) starts a new episode.
+``/diagnostics``; in real time also ``control_plan`` ("t,u1..um": the controls for
+the m = ``latency.plan_steps`` samples after t, with ``latency.compensation: plan``,
+the default: :class:`pt_core.predict.ControlPlanner`; ``control`` then carries u1);
+``~/reset`` (std_srvs/Trigger) starts a new episode.
 
 Lockstep (``lockstep: true``): one control per input sample, published from
 the subscription callback, so the closed loop is deterministic.  Real time:
@@ -55,7 +58,8 @@ from std_srvs.srv import Trigger  # noqa: E402
 from pt_core.config import build_controller  # noqa: E402
 from pt_core.reference import (Reference, Tracking, continue_controller,  # noqa: E402
                                stream_labels, untracked_cause)
-from pt_core.predict import LatencyCompensator, Prediction  # noqa: E402
+from pt_core.predict import (ControlPlanner, LatencyCompensator, Prediction,  # noqa: E402
+                             compensation_mode)
 from pt_core.schedule import PHASE_NAMES  # noqa: E402
 from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
 from pt_ros_common.messages import field_labels  # noqa: E402
@@ -63,6 +67,10 @@ from pt_ros_common.node_main import run_node  # noqa: E402
 from pt_ros_common.qos import STATUS_QOS, data_qos, input_qos  # noqa: E402
 
 STATUS_LABELS = ["t", "phase", "mu", "u", "u_raw", "saturated", "stale"]
+
+
+class _LawFailed(Exception):
+    """The law raised while a plan was computed (counted already)."""
 
 
 class ControllerNode(ManagedNode):
@@ -102,7 +110,8 @@ class ControllerNode(ManagedNode):
             f"law={v['law']} feedback={self.topic} n={v['order']} tp={v['tp']} "
             f"lockstep={self.lockstep}" + ("" if self.lockstep else
                                            f" trigger={v['trigger']} latency.compensation="
-                                           f"{v['latency.compensation']}"))
+                                           f"{v['latency.compensation']} ("
+                                           f"{self._compensation()})"))
 
     def start(self) -> None:
         if not self.lockstep:
@@ -192,29 +201,64 @@ class ControllerNode(ManagedNode):
         self.status_pub.publish(t, [-1.0, 0.0, u, u, 0.0, 1.0])
 
     def _evaluate(self, t: float, x: list[float]) -> None:
+        if self._planning():
+            self._evaluate_plan(t, x)
+            return
         pred = self._predicted(t, x)
-        t_law, x_law = pred.t, pred.x
+        out = self._law(pred.t, pred.x, t)
+        if out is None:
+            return
+        if self.comp is not None:   # the time it is expected to act from, and u
+            self.comp.sent(t, pred, out.u)
+        self._publish(t, out)
+
+    def _evaluate_plan(self, t: float, x: list[float]) -> None:
+        """``latency.compensation: plan``: the controls of the next ``latency.plan_steps``
+        samples on ``control_plan``, then the first of them on ``control`` (published after
+        the plan: a plant that took the control before the plan would hold it at a later
+        sample too, where the plan has another entry).
+        """
+        outs = []
+
+        def law(t_j: float, x_j: list) -> float:
+            out = self._law(t_j, x_j, t)
+            if out is None:
+                raise _LawFailed
+            outs.append(out)
+            return out.u
+
+        try:
+            controls = self.planner.plan(t, x, law)
+        except _LawFailed:   # counted; no part of a plan cut short is sent
+            return
+        self.plan_pub.publish(t, controls)
+        self._publish(t, outs[0])
+
+    def _law(self, t_law: float, x_law, t: float):
+        """The law's output at ``(t_law, x_law)`` for the input of time ``t``: finite (u = 0
+        when it overflowed, counted), or None after counting the error it raised.
+        """
         try:
             out = self.law.compute(t_law, x_law)
         except Exception as exc:  # a law must never take the node down
             self.health.drop(f"{self.topic}:law_error", repr(exc))
-            return
-        u = out.u
-        if not (math.isfinite(u) and math.isfinite(out.u_raw) and math.isfinite(out.mu)):
+            return None
+        if not (math.isfinite(out.u) and math.isfinite(out.u_raw) and math.isfinite(out.mu)):
             # the law overflowed (a huge but finite input): publish 0 and never NaN/Inf
-            self.health.event("non_finite_u", f"law returned u = {u}, u_raw = {out.u_raw} at "
-                                              f"t = {t}; publishing 0")
-            u = 0.0
+            self.health.event("non_finite_u", f"law returned u = {out.u}, u_raw = {out.u_raw} "
+                                              f"at t = {t}; publishing 0")
             out = out._replace(u=0.0, u_raw=0.0, mu=out.mu if math.isfinite(out.mu) else 0.0)
+        return out
+
+    def _publish(self, t: float, out) -> None:
+        """Publish the control computed for the input of time ``t``, and the status."""
         if out.saturated:
             self.health.event("saturated", f"|u_raw| = {abs(out.u_raw):.6g} > u_max")
         self.last_t = t
         self.last_out = out
-        if self.comp is not None:   # the time it is expected to act from, and u
-            self.comp.sent(t, pred, u)
-        self.pub.publish(t, [u])
+        self.pub.publish(t, [out.u])
         self.status_pub.publish(
-            t, [float(out.phase), out.mu, u, out.u_raw, float(out.saturated), 0.0])
+            t, [float(out.phase), out.mu, out.u, out.u_raw, float(out.saturated), 0.0])
 
     # -- reference ------------------------------------------------------------------------------
     def _setup_reference(self, qos) -> None:
@@ -281,10 +325,14 @@ class ControllerNode(ManagedNode):
         in lockstep).
         """
         self.on_input = v["trigger"] == "input"
-        self.comp = None
+        self.comp = self.planner = None
         if not self.lockstep:
             self.comp = LatencyCompensator(v["system.a"], 1.0 / v["rate_hz"],
                                            v["latency.periods"], v["latency.settle"])
+            self.planner = ControlPlanner(v["system.a"], v["rate_hz"], v["latency.plan_steps"])
+            self.plan_pub = self.managed_publisher(
+                "control_plan", field_labels("u", v["latency.plan_steps"]),
+                data_qos(self.params.deployment["qos.reliability"]))
             # the newest report only, like an input: a reliable reader that keeps them all
             # waits for a lost one to be resent (seconds, after a stall) before the next
             self.managed_input("applied_control", self._on_applied,
@@ -296,6 +344,7 @@ class ControllerNode(ManagedNode):
         self._awaiting_since: Optional[float] = None   # since when inputs wait
         if getattr(self, "comp", None) is not None:
             self.comp.reset()
+            self.planner.reset()
 
     def _on_applied(self, msg: Float64MultiArray) -> None:
         """The plant holds u from its sample t on: where the prediction of t starts."""
@@ -303,6 +352,7 @@ class ControllerNode(ManagedNode):
         if res is not None:
             t, (u,) = res
             self.comp.report(t, u)
+            self.planner.report(t, u)
             if self._awaiting is not None and self.comp.applied.at(self._awaiting) is not None:
                 self._answer()
 
@@ -315,7 +365,7 @@ class ControllerNode(ManagedNode):
         self.arrival_cause = self.comp.arrived(t, self.last_rx)
         if not self.on_input:
             return
-        if self.params.values["latency.compensation"] == "model" and self.comp.applied.seen \
+        if self._compensation() != "none" and self.comp.applied.seen \
                 and self.comp.applied.at(t) is None:
             self._awaiting = t
             if self._awaiting_since is None:   # a newer input waits no longer than the first
@@ -323,13 +373,21 @@ class ControllerNode(ManagedNode):
             return
         self._answer()
 
+    def _compensation(self) -> str:
+        """What ``latency.compensation`` does here (``auto`` resolved by ``feedback``)."""
+        return compensation_mode(self.params.values["latency.compensation"], self.topic)
+
+    def _planning(self) -> bool:
+        """Whether this answer is a plan (real time, compensation ``plan``)."""
+        return not self.lockstep and self._compensation() == "plan"
+
     def _predicted(self, t: float, x: list[float]) -> Prediction:
         """Where to evaluate the law: the input itself in lockstep or without compensation;
         with ``latency.compensation: model`` the input predicted to the time its control
         will act, or as it is when this sample must not be predicted (the cause counted as
         ``no_prediction.<cause>``).
         """
-        if self.lockstep or self.params.values["latency.compensation"] == "none":
+        if self.lockstep or self._compensation() == "none":
             return Prediction(t, x, 0, None)
         pred = self.comp.predict(t, x, time.monotonic(), self.arrival_cause)
         if pred.cause is not None:
@@ -340,9 +398,10 @@ class ControllerNode(ManagedNode):
     def _prediction_values(self):
         if self.lockstep:
             return []
-        c = self.comp
+        c, p = self.comp, self.planner
         return [("prediction.samples", c.predicted), ("prediction.periods", c.horizon),
-                ("prediction.from_applied_control", c.reported)]
+                ("prediction.from_applied_control", c.reported), ("plan.sent", p.planned),
+                ("plan.from_applied_control", p.reported)]
 
 
 def main(argv=None) -> int:

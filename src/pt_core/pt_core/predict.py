@@ -18,6 +18,12 @@ Phi = exp(A dt), Gamma = int_0^dt exp(A s) B ds (one matrix exponential of the a
 matrix [[A, B], [0, 0]]), and evaluates the law at (t_{k+m}, x_{k+m}).  The same for output
 feedback: the observer's estimate at t_k is predicted forward.
 
+With ``latency.compensation: plan`` (the default) the controller does not guess m: it sends
+the controls of the next samples, each the law at its own sample time and predicted state
+(:class:`ControlPlanner`), and the plant applies at each sample the newest plan's entry for
+it (:class:`HeldControl`): a delay that changes from one control to the next changes which
+plan an entry comes from, never the time the law was evaluated for.
+
 :class:`ModelPredictor` holds that integrator; :class:`ApplicationDelay` measures m from
 the arrival times of the inputs alone (the plant's timer sets the pace: the earliest arrival
 relative to the sample time marks its tick) and says when a sample must not be predicted
@@ -30,7 +36,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from typing import NamedTuple, Optional, Sequence
+from typing import Callable, NamedTuple, Optional, Sequence
 
 import numpy as np
 from scipy.linalg import expm
@@ -38,20 +44,29 @@ from scipy.linalg import expm
 from .params import SYSTEM_A, ParamSpec
 
 __all__ = ["ModelPredictor", "ApplicationDelay", "AppliedControls", "LatencyCompensator",
-           "Prediction", "held_by_stamp", "observe_over", "COMPENSATION", "PERIODS", "SETTLE",
-           "TRIGGER", "PARAMS", "COMPENSATION_MODES", "TRIGGERS", "MAX_PERIODS"]
+           "Prediction", "ControlPlanner", "HeldControl", "held_by_stamp", "observe_over",
+           "COMPENSATION", "PERIODS", "SETTLE", "PLAN_STEPS", "TRIGGER", "PARAMS",
+           "COMPENSATION_MODES", "TRIGGERS", "MAX_PERIODS", "MAX_PLAN_STEPS",
+           "compensation_mode"]
 
-COMPENSATION_MODES = ("none", "model")
+COMPENSATION_MODES = ("auto", "plan", "none", "model")
 TRIGGERS = ("input", "timer")
 #: A delay estimate above this many sample periods is absurd: no prediction for that sample.
 MAX_PERIODS = 10
+#: The longest plan a controller sends or a plant takes (``latency.plan_steps``).
+MAX_PLAN_STEPS = 1000
 
 COMPENSATION = ParamSpec(
-    "latency.compensation", "string", "model",
-    "Real time: none (evaluate the law on the input as it is) | model (predict the input "
-    "forward with the known model (system.a), from the control the plant reports on "
-    "applied_control, to the time the control will be applied, and evaluate the law there; "
-    "see latency.settle). Lockstep ignores it.",
+    "latency.compensation", "string", "auto",
+    "Real time: auto (plan with feedback: state, none with feedback: state_estimate, where "
+    "plans of estimates of different ages carry the observer's corrections into u: "
+    "docs/realtime.md) | plan (with each answer also send control_plan: the controls of the next "
+    "latency.plan_steps samples, the law evaluated on the input predicted with the known "
+    "model (system.a) from the control the plant reports on applied_control; a plant that "
+    "takes plans applies the entry of each sample, whatever the loop's delay) | none "
+    "(evaluate the law on the input as it is) | model (predict the input to the time the "
+    "control will be applied, measured from the plant's reports, and evaluate the law "
+    "there; see latency.settle). Lockstep ignores it.",
     choices=COMPENSATION_MODES)
 PERIODS = ParamSpec(
     "latency.periods", "int", 0,
@@ -66,13 +81,31 @@ SETTLE = ParamSpec(
     "follow every measurement). Each change of the horizon moves the law's time by whole "
     "periods, which near tp costs more than the prediction gains (docs/realtime.md).",
     lo=1, hi=100000)
+
+
+def compensation_mode(compensation: str, feedback: str) -> str:
+    """What ``latency.compensation`` does for a controller fed ``feedback`` (``state`` |
+    ``state_estimate``): ``auto`` is ``plan`` on the plant's state and ``none`` on an
+    observer's estimate; the other values are themselves.
+    """
+    if compensation != "auto":
+        return compensation
+    return "plan" if feedback == "state" else "none"
+
+
+PLAN_STEPS = ParamSpec(
+    "latency.plan_steps", "int", 20,
+    "Real time, latency.compensation: plan: samples each control_plan covers, from the one "
+    "after its input on. A loop delay up to this many periods is absorbed exactly; after "
+    "the last entry the plant holds it. Read-only: the layout of control_plan.",
+    lo=1, hi=MAX_PLAN_STEPS, read_only=True)
 TRIGGER = ParamSpec(
     "trigger", "string", "input",
     "Real time: input (compute on the arrival of each input: the plant's timer sets the "
     "pace) | timer (compute on the controller's own rate_hz timer, on the latest input). "
     "Lockstep always answers each input.", read_only=True, choices=TRIGGERS)
 #: The controller's parameters of this module (declared in :mod:`pt_core.nodes`).
-PARAMS = (COMPENSATION, PERIODS, SETTLE, TRIGGER)
+PARAMS = (COMPENSATION, PERIODS, SETTLE, PLAN_STEPS, TRIGGER)
 
 
 def _system(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -259,8 +292,11 @@ class AppliedControls:
 
     In real time the plant applies, from each of its samples on, the newest control it has
     received, and says which with the sample.  Periods it integrated without publishing them
-    (a late tick catching up) held the control of its next published sample.  A report of an
-    earlier sample than the last one is of a new episode: the old ones are forgotten then.
+    (a late tick catching up) held the control of its next published sample; a plant that
+    takes plans held each such period's own entry, which its reports do not carry (so an
+    observer integrates such a gap with the next report's control: docs/realtime.md).  A
+    report of an earlier sample than the last one is of a new episode: the old ones are
+    forgotten then.
 
     Parameters
     ----------
@@ -488,6 +524,130 @@ class LatencyCompensator:
             if best <= ts <= t + eps:   # equal times: the later sent wins, as at the plant
                 best, held = ts, u
         return held
+
+
+class ControlPlanner:
+    """The controller's plan: the controls of the next ``steps`` samples from one input.
+
+    ``latency.compensation: plan``.  From the input (t_s, x_s) the state is predicted with
+    the exact model, x_{j+1} = Phi x_j + Gamma u_j, starting with the control the plant
+    reports holding over [t_s, t_{s+1}) (``applied_control``; else the entry of the newest
+    plan sent for that sample, else 0), and the law is evaluated at every later sample:
+    u_j = law(t_{s+j}, x_{s+j}), j = 1..steps.  A plant that takes plans applies at each
+    sample k the entry for k of the newest plan it has (:class:`HeldControl`), so the control
+    acting over a period is the law at that period's own sample time and predicted state,
+    whatever the loop's delay, up to ``steps`` periods: with an exact model and no
+    disturbance, the lockstep loop's control.  Unlike :class:`LatencyCompensator` there is
+    no horizon to estimate, so nothing to get wrong when the delay changes.
+
+    Parameters
+    ----------
+    a : sequence of float
+        System vector (``system.a``).
+    rate_hz : float
+        Sample rate (the sample times are ``k / rate_hz``, as the plant's).
+    steps : int
+        ``latency.plan_steps``.
+
+    Attributes
+    ----------
+    planned, reported : int
+        Plans made; of them, started from a reported control.
+    """
+
+    def __init__(self, a: Sequence[float], rate_hz: float, steps: int = PLAN_STEPS.default
+                 ) -> None:
+        if not (math.isfinite(rate_hz) and rate_hz > 0.0):
+            raise ValueError(f"rate_hz: must be a finite rate > 0, got {rate_hz}")
+        self.rate = float(rate_hz)
+        self.predictor = ModelPredictor(a, 1.0 / self.rate)
+        self.applied = AppliedControls(self.predictor.dt)
+        self.steps = PLAN_STEPS.check(steps)
+        self.reset()
+
+    def reset(self) -> None:
+        """A new episode: no plans sent (the reports are kept, as by
+        :meth:`LatencyCompensator.reset`).
+        """
+        self._plans: deque = deque(maxlen=4)   # (k of the input, controls for k+1, ...)
+        self.planned = self.reported = 0
+
+    def report(self, t: float, u: float) -> None:
+        """The plant holds ``u`` from its sample at ``t`` on (``applied_control``)."""
+        self.applied.add(t, u)
+
+    def _entry(self, k: int) -> Optional[float]:
+        """The newest sent plan's control for sample k, if one covers it."""
+        for ks, controls in reversed(self._plans):
+            if ks < k:
+                return controls[min(k - ks, len(controls)) - 1]
+        return None
+
+    def first_control(self, t: float) -> float:
+        """The control held over the period from the input's sample ``t``: reported, or the
+        newest plan's entry for it, or 0 (the plant starts with u = 0).
+        """
+        u = self.applied.at(t)
+        if u is not None:
+            self.reported += 1
+            return u
+        u = self._entry(int(round(t * self.rate)))
+        return 0.0 if u is None else u
+
+    def plan(self, t: float, x: Sequence[float], law: Callable[[float, list], float]
+             ) -> list[float]:
+        """The controls for the samples after ``t`` (``steps`` of them) from the input
+        ``(t, x)``; ``law(t, x)`` gives u (finite: the caller's concern).  Each period after
+        the first is predicted with this plan's own entry: with an exact model every plan
+        then has the same entry for a sample (a fixed point: the lockstep loop's control),
+        whichever of them the plant holds.  Predicting with the entries of earlier plans
+        where this one is expected late instead makes the plans disagree, which near tp
+        grows (diverged in ``pt_core.realtime_sim``'s heavy timing).
+
+        Raises
+        ------
+        ValueError
+            If ``x`` does not have n entries.
+        """
+        k = int(round(t * self.rate))
+        xj = self.predictor.predict(x, [self.first_control(t)])
+        controls = []
+        for j in range(1, self.steps + 1):
+            u = float(law((k + j) / self.rate, xj))
+            controls.append(u)
+            if j < self.steps:
+                xj = self.predictor.predict(xj, [u])
+        self._plans.append((k, controls))
+        self.planned += 1
+        return controls
+
+
+class HeldControl(NamedTuple):
+    """What a plant holds: the newest control or plan, by the sample it was computed from.
+
+    A control ``(t, u)`` acts from the plant's next sample on; a plan ``(t, u_1..u_m)``
+    (``control_plan``) gives u_j for the sample j periods after t, and its last entry after
+    that.  Controls and plans come on two topics with no order between them: the newer is
+    the one computed from the later sample, and of one sample the plan (:meth:`newer`).
+    """
+
+    source: float            #: sample time of the input it was computed from
+    u: float                 #: a single control (a plan's first entry)
+    plan: tuple = ()         #: a plan's controls, () for a single control
+    received: float = 0.0    #: monotonic time of its arrival
+
+    def at(self, t: float, dt: float) -> float:
+        """The control for the period from the sample at ``t``."""
+        if not self.plan:
+            return self.u
+        j = int(round((t - self.source) / dt))
+        return self.plan[min(max(j, 1), len(self.plan)) - 1]
+
+    def newer(self, other: "HeldControl") -> bool:
+        """Whether ``other`` replaces this one."""
+        if other.source != self.source:
+            return other.source > self.source
+        return bool(other.plan) or not self.plan
 
 
 def held_by_stamp(recent: Sequence[tuple[float, float]], t_prev: float, dt: float,

@@ -21,8 +21,8 @@ import numpy as np
 
 from .config import ClosedLoopConfig, build_controller, build_observer, build_plant
 from .simulate import sample_index, simulate_sampled
-from .predict import (SETTLE, AppliedControls, LatencyCompensator, held_by_stamp,
-                      observe_over)
+from .predict import (PLAN_STEPS, SETTLE, AppliedControls, ControlPlanner, HeldControl,
+                      LatencyCompensator, compensation_mode, held_by_stamp, observe_over)
 
 __all__ = ["RealtimeTiming", "RealtimeRun", "simulate_realtime"]
 
@@ -123,9 +123,9 @@ class RealtimeRun:
 
 
 def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: float,
-                      compensation: str = "model", report: bool = True,
+                      compensation: str = "auto", report: bool = True,
                       settle: int = SETTLE.default, periods: int = 0,
-                      start: float = 0.0) -> RealtimeRun:
+                      start: float = 0.0, plan_steps: int = PLAN_STEPS.default) -> RealtimeRun:
     """Run the real-time loop of ``cfg`` for ``duration`` s under ``timing``.
 
     Parameters
@@ -136,13 +136,16 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
     timing : RealtimeTiming
     duration : float
     compensation : str
-        ``"none"`` | ``"model"`` (``latency.compensation``).
+        ``latency.compensation``: ``"auto"`` | ``"plan"`` | ``"none"`` | ``"model"`` (the
+        plant takes plans as the plant node does, :class:`~pt_core.predict.HeldControl`).
     report : bool
         Whether the plant publishes ``applied_control`` (else the observer and the
         predictor use the controls' stamps).
     settle, periods : int
         Of :class:`~pt_core.predict.LatencyCompensator` (``latency.settle``,
         ``latency.periods``).
+    plan_steps : int
+        Of :class:`~pt_core.predict.ControlPlanner` (``latency.plan_steps``).
     start : float
         Begin in real time at this sample time, from the lockstep loop's state there
         (:func:`pt_core.simulate.simulate_sampled`; the observer from its estimate): a cheaper
@@ -159,14 +162,17 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         if obs is not None:
             obs.reset(before.xhat[k0])
     clock = _Clock(timing, duration)
+    compensation = compensation_mode(compensation, cfg.controller["feedback"])
     comp = LatencyCompensator(cfg.controller["system.a"], dt, periods, settle) \
         if compensation == "model" else None
+    planner = ControlPlanner(cfg.controller["system.a"], cfg.plant["rate_hz"], plan_steps) \
+        if compensation == "plan" else None
     events: list = []
     order = [0]
     last_arrival: dict = {}
 
     def push(when: float, what: str, data=None) -> None:
-        if what in ("x", "y", "u", "u_obs", "applied", "applied_obs"):
+        if what in ("x", "y", "u", "plan", "u_obs", "applied", "applied_obs"):
             when = max(when, last_arrival.get(what, 0.0))   # one topic keeps its order
             last_arrival[what] = when
         order[0] += 1
@@ -179,7 +185,7 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         push(when, "tick")
         slot = max(slot + 1, int(when / dt) + 1)
 
-    plant_u = [before.u[k0 - 1] if k0 else 0.0]
+    plant_u = [HeldControl(-math.inf, before.u[k0 - 1] if k0 else 0.0)]
     k = [k0]
     published_t: list = []
     published_x: list = []
@@ -190,12 +196,13 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
 
     def tick(now: float) -> None:
         behind = int(now / dt - k[0])
-        for _ in range(max(behind, 0)):   # catch up with the control held
-            x[:] = plant.step(x, plant_u[0], k[0] * dt, dt)
+        # catch up with the control held (a plan's entry of each period), as the plant node
+        for _ in range(max(behind, 0)):
+            x[:] = plant.step(x, plant_u[0].at(k[0] * dt, dt), k[0] * dt, dt)
             k[0] += 1
             caught[0] += 1
         t = k[0] * dt
-        u = plant_u[0]
+        u = plant_u[0].at(t, dt)
         published_t.append(t)
         published_x.append(x.copy())
         # applied_control goes out first: it arrives with the sample, and is taken before it
@@ -213,6 +220,18 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         k[0] += 1
 
     def control(start: float, t: float, xin: list) -> None:
+        if planner is not None:
+            def ev(tj, xj):
+                out = law.compute(tj, tuple(xj))
+                return out.u if math.isfinite(out.u) else 0.0
+            plan = planner.plan(t, xin, ev)
+            ready = start + clock.draw(timing.compute)
+            push(ready + clock.draw(timing.hop), "plan", HeldControl(t, plan[0], tuple(plan)))
+            if obs is not None:
+                push(ready + clock.draw(timing.hop), "u_obs", (t, plan[0]))
+            ctl["busy"] = ready
+            push(ready, "ctl_free")
+            return
         if comp is not None:
             cause = comp.arrived(t, start)
             pred = comp.predict(t, xin, start, cause)
@@ -224,7 +243,7 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         if comp is not None:
             comp.sent(t, pred, u)
         ready = start + clock.draw(timing.compute)
-        push(ready + clock.draw(timing.hop), "u", u)
+        push(ready + clock.draw(timing.hop), "u", HeldControl(t, u))
         if obs is not None:
             push(ready + clock.draw(timing.hop), "u_obs", (t, u))
         ctl["busy"] = ready
@@ -259,11 +278,14 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         when, _, what, data = heapq.heappop(events)
         if what == "tick":
             tick(when)
-        elif what == "u":
-            plant_u[0] = data
+        elif what in ("u", "plan"):
+            if plant_u[0].newer(data):
+                plant_u[0] = data
         elif what == "applied":
             if comp is not None:
                 comp.report(*data)
+            if planner is not None:
+                planner.report(*data)
         elif what == "applied_obs":
             ob["applied"].add(*data)
         elif what == "u_obs":
@@ -278,4 +300,5 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         elif what == "obs_free":
             free(ob, when, observe)
     return RealtimeRun(np.array(published_t), np.array(published_x), caught[0],
-                       comp.predicted if comp is not None else 0)
+                       comp.predicted if comp is not None else
+                       planner.planned if planner is not None else 0)

@@ -9,8 +9,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pt_core.nodes import node_specs, resolve_params
-from pt_core.predict import (MAX_PERIODS, AppliedControls, ApplicationDelay, LatencyCompensator,
-                             ModelPredictor, held_by_stamp, observe_over)
+from pt_core.predict import (MAX_PERIODS, AppliedControls, ApplicationDelay, ControlPlanner,
+                             HeldControl, LatencyCompensator, ModelPredictor,
+                             compensation_mode, held_by_stamp, observe_over)
 
 
 def _chain_exact(x0, u, h):
@@ -126,7 +127,7 @@ def test_delay_base_follows_a_window():
 
 def test_controller_declares_the_parameters_once():
     names = [s.name for s in node_specs("controller")]
-    for name in ("latency.compensation", "latency.periods", "trigger"):
+    for name in ("latency.compensation", "latency.periods", "latency.plan_steps", "trigger"):
         assert names.count(name) == 1
     with pytest.raises(ValueError, match="latency.periods"):
         resolve_params("controller", {"latency.periods": MAX_PERIODS + 1})
@@ -254,3 +255,82 @@ def test_the_plants_reports_measure_the_delay_of_each_control():
     assert comp.predict(10 * dt, [1.0, 0.0], _at(1, 10 * dt)).periods == 2
     comp.report(20 * dt, 123.0)                      # not a control it sent: nothing
     assert comp.measured == 5
+
+
+# -- plans: the controller's controls for the next samples, the plant's hold -------------------
+
+@pytest.mark.parametrize("example,t_s", [("example1_ntv", 3.0), ("example1_ntv", 5.9),
+                                         ("example3_smc_tp3", 2.9)])
+def test_each_entry_of_a_plan_is_the_law_at_its_sample_on_the_predicted_state(example_path,
+                                                                              example, t_s):
+    """The plan from the lockstep state at t_s: entry j must be the law at t_{s+j} on the
+    state solve_ivp gives after the reported control and entries 1..j-1 (an independent
+    integrator, the law called directly).  Measured: relative difference at most 3.1e-15
+    (Example 1 at 5.9 s, 0.1 s before tp; 3.2e-16 at 3 s, 5.9e-16 for the sliding mode).
+    """
+    from pt_core.config import ClosedLoopConfig, build_controller
+    from pt_core.simulate import simulate_sampled
+    cfg = ClosedLoopConfig.from_file(example_path(example))
+    rate = cfg.plant["rate_hz"]
+    ref = simulate_sampled(cfg, duration=t_s + 0.01)
+    s = int(round(t_s * rate))
+    law = build_controller(cfg.controller)
+    a = cfg.controller["system.a"]
+    planner = ControlPlanner(a, rate, steps=8)
+    planner.report(s / rate, ref.u[s])
+    plan = planner.plan(s / rate, ref.x[s].tolist(), lambda t, x: law.compute(t, x).u)
+    assert len(plan) == 8 and planner.reported == 1 and planner.planned == 1
+    controls = [ref.u[s]]
+    worst = 0.0
+    for j, u in enumerate(plan, start=1):
+        x_j = _ivp(a, ref.x[s], controls, 1.0 / rate)
+        want = law.compute((s + j) / rate, x_j.tolist()).u
+        worst = max(worst, abs(u - want) / max(abs(want), 1e-300))
+        controls.append(u)
+    assert worst <= 3e-14, worst
+
+
+def test_a_plan_without_a_report_starts_from_the_newest_plan_sent():
+    """No report for the input's sample: its period is predicted with the entry of the newest
+    plan for it (the one the plant holds if the loop keeps its delay), else 0.
+    """
+    dt = 1e-3
+    planner = ControlPlanner([0.0, 0.0], 1.0 / dt, steps=3)
+    assert planner.first_control(4 * dt) == 0.0                 # nothing sent: the plant's 0
+    first = planner.plan(4 * dt, [1.0, 0.5], lambda t, x: 100.0 * t)
+    assert first == pytest.approx([0.5, 0.6, 0.7], rel=1e-12)   # the law at 5, 6, 7 ms
+    assert planner.first_control(6 * dt) == first[1]
+    assert planner.first_control(9 * dt) == first[2]            # after it: its last entry
+    planner.report(6 * dt, -2.0)                                # the plant says otherwise
+    assert planner.first_control(6 * dt) == -2.0 and planner.reported == 1
+    seen = []
+    planner.plan(6 * dt, [1.0, 0.5], lambda t, x: seen.append(list(x)) or 0.0)
+    want = ModelPredictor([0.0, 0.0], dt).predict([1.0, 0.5], [-2.0])
+    np.testing.assert_allclose(seen[0], want, rtol=1e-15)
+    planner.reset()
+    assert planner.first_control(9 * dt) == 0.0 and planner.planned == 0
+    with pytest.raises(ValueError, match="latency.plan_steps"):
+        ControlPlanner([0.0], 1000.0, steps=0)
+
+
+def test_the_plant_holds_the_newest_by_the_sample_it_was_computed_from():
+    dt = 1e-3
+    nothing = HeldControl(-math.inf, 0.0)
+    control = HeldControl(5 * dt, 2.0)
+    plan = HeldControl(5 * dt, 3.0, (3.0, 4.0, 5.0))
+    assert nothing.newer(control) and control.newer(plan) and not plan.newer(control)
+    assert not control.newer(HeldControl(4 * dt, 9.0, (9.0,)))        # older: kept out
+    assert plan.newer(HeldControl(6 * dt, 7.0))                        # newer sample: wins
+    assert control.at(100 * dt, dt) == 2.0                            # a control: always
+    # entry j acts from j periods after the plan's sample; the last one held after it
+    assert [plan.at(k * dt, dt) for k in range(4, 11)] == [3.0, 3.0, 3.0, 4.0, 5.0, 5.0, 5.0]
+
+
+def test_compensation_auto_plans_on_the_state_only():
+    assert compensation_mode("auto", "state") == "plan"
+    assert compensation_mode("auto", "state_estimate") == "none"
+    for mode in ("plan", "none", "model"):
+        assert compensation_mode(mode, "state_estimate") == mode
+    assert resolve_params("controller", {})["latency.compensation"] == "auto"
+    with pytest.raises(ValueError, match="latency.plan_steps"):
+        resolve_params("controller", {"latency.plan_steps": 0})

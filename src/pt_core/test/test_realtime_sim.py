@@ -2,13 +2,14 @@
 
 pt_core.realtime_sim runs the real-time loop of the nodes event by event (the plant's late
 ticks and catch-up, every message's delivery, every callback's duration, machine stalls)
-with the controller's LatencyCompensator and the observer's AppliedControls, the classes the
-nodes run, on the paper's Examples 1 (state feedback) and 2 (output feedback) at 1 kHz.  The
-same seed gives the same timing with and without compensation, so each comparison is
-paired.  Where the loop keeps its deadline the reference is lockstep
-(pt_core.simulate.simulate_sampled): an exact prediction of a one-period delay evaluates the
-law where lockstep does.  Example 2 starts in real time at 3.5 s, from the lockstep state
-there (before T = 4 and tp = 6, where its gains are large), to keep the test cheap.
+with the controller's ControlPlanner or LatencyCompensator, the plant's HeldControl and the
+observer's AppliedControls, the classes the nodes run, on the paper's Examples 1 (state
+feedback) and 2 (output feedback) at 1 kHz.  The same seed gives the same timing with and
+without compensation, so each comparison is paired.  The reference of plans is lockstep
+(pt_core.simulate.simulate_sampled): with the exact model every plan's entry for a sample is
+the lockstep law there, whatever the delay.  Example 2 starts in real time at 3.5 s, from
+the lockstep state there (before T = 4 and tp = 6, where its gains are large), to keep the
+test cheap.
 """
 
 from __future__ import annotations
@@ -53,13 +54,12 @@ SEEDS = (0, 1)
 @pytest.mark.parametrize("profile", sorted(PROFILES))
 @pytest.mark.parametrize("example", ["example1_ntv", "example2_output_feedback"])
 def test_compensation_is_never_worse_than_none(configs, example, profile):
-    """The defaults (``latency.compensation: model``, ``latency.settle``) against
-    ``latency.compensation: none``, the plant reporting its control in both, seed by seed.
-    Measured over seeds 0-7 (compensated / none, benchmarks/bench_compensation.py): Example 1
-    quiet 8.3e-4 to 4.7e-3, loaded 2.9e-5 to 0.04; Example 2 quiet 0.67 to 0.92, loaded 1 (the
-    delay never stayed the same for latency.settle controls: no prediction, as without it).
-    With latency.settle 1 (the horizon following every measured delay) Example 1 loaded was
-    worse than none on 2 of 8 seeds and Example 2 on 6 of 8 (docs/realtime.md).
+    """The defaults (``latency.compensation: auto``: plans on the state, none on an
+    estimate) against ``latency.compensation: none``, the plant reporting its control in
+    both, seed by seed.  Measured over seeds 0-7 (compensated / none,
+    benchmarks/bench_compensation.py): Example 1 quiet 8.6e-4 to 1.1e-3, loaded 5.0e-9 to
+    8.3e-8 (2.3e-14 on every seed: lockstep's), heavy timing 8.7e-12 to 6.5e-3; Example 2 1
+    (auto is none there: see the test of plans on an estimate below).
     """
     cfg = configs[example]
     for seed in SEEDS:
@@ -69,17 +69,38 @@ def test_compensation_is_never_worse_than_none(configs, example, profile):
         assert on <= off, f"seed {seed}: {on:.3g} compensated, {off:.3g} without"
 
 
-def test_compensation_recovers_lockstep_accuracy_when_the_loop_keeps_its_deadline(configs):
-    """Quiet timing, Example 1: every control acts one period after its sample, which the
-    prediction makes exact; lockstep (simulate_sampled) is the reference.  Measured:
-    2.3e-14 real time, 2.3e-14 lockstep; without compensation 8.6e-11.
+@pytest.mark.parametrize("profile", sorted(PROFILES))
+def test_plans_give_lockstep_accuracy_whatever_the_delay(configs, profile):
+    """Example 1 with the defaults (plans of 20 controls): the plant applies at each sample
+    the newest plan's entry for it, the law at that sample on the exactly predicted state,
+    so the loop is the lockstep loop (simulate_sampled) also when the delay changes from one
+    control to the next and the plant misses periods (loaded: 3 ms stalls).  Measured:
+    2.3e-14 quiet and loaded (seeds 0-7), lockstep 2.3e-14; without compensation 2.2e-11
+    quiet, 1.1e-6 loaded; ``latency.compensation: model`` 4.1e-10 loaded (median).
     """
     cfg = configs["example1_ntv"]
     ref = simulate_sampled(cfg, duration=DURATION)
     lockstep = float(np.linalg.norm(ref.x[np.searchsorted(ref.t, TP) - 1]))
-    got = _norm(cfg, PROFILES["quiet"], "example1_ntv")
-    assert got <= 10.0 * lockstep
-    assert _norm(cfg, PROFILES["quiet"], "example1_ntv", compensation="none") > 100.0 * got
+    for seed in SEEDS:
+        timing = RealtimeTiming(**{**PROFILES[profile].__dict__, "seed": seed})
+        got = _norm(cfg, timing, "example1_ntv")
+        assert got <= 10.0 * lockstep, f"seed {seed}: {got:.3g}, lockstep {lockstep:.3g}"
+        assert _norm(cfg, timing, "example1_ntv", compensation="none") > 100.0 * got
+
+
+def test_plans_on_an_estimate_are_worse_than_none_which_is_why_auto_does_not_plan(configs):
+    """Example 2 with ``latency.compensation: plan`` against none, loaded timing: the
+    observer revises its estimate at every sample, the plant's entries come from plans of
+    estimates of different ages as the delay changes, and the high gains near tp carry the
+    revisions into u; the periods a late tick caught up held plan entries the observer does
+    not know (its reports carry the published samples' only).  Measured: 16x to 1500x worse
+    than none over seeds 0-7 (median 370x); with a constant delay plans equal lockstep
+    (2.6e-7).  ``auto`` therefore plans only on the state.
+    """
+    ex = "example2_output_feedback"
+    cfg = configs[ex]
+    timing = RealtimeTiming(**{**PROFILES["loaded"].__dict__, "seed": 0})
+    assert _norm(cfg, timing, ex, compensation="plan") > 5.0 * _norm(cfg, timing, ex)
 
 
 def test_output_feedback_needs_the_control_the_plant_applied(configs):
@@ -95,13 +116,15 @@ def test_output_feedback_needs_the_control_the_plant_applied(configs):
     assert with_report < 1e-2 * by_stamp
 
 
-def test_a_stall_costs_the_prescribed_time_only_close_to_tp(example_path):
-    """Example 1 at 250 Hz with tp = 2.5 s, the run of tests/test_realtime_accuracy.py, whose
-    bound is judged when the loop kept its schedule over the last 0.25 s before tp: machine
-    stalls (2-30 ms, 1 to 29 of them) that all end before tp - 0.25 s leave ||x|| at tp as
-    without them, one 10 ms stall 60 ms before tp does not.  Measured (compensated, quiet
-    timing otherwise): 1.70e-9 without stalls, the 12 sets of stalls at most 1.26x that;
-    the late stall 3.2e-4 (1.9e5x), without compensation 9.3e-4.
+def test_a_stall_near_tp_costs_the_prescribed_time_unless_a_plan_covers_it(example_path):
+    """Example 1 at 250 Hz with tp = 2.5 s, the run of tests/test_realtime_accuracy.py.
+    Machine stalls (2-30 ms, 1 to 29 of them) that all end before tp - 0.25 s leave ||x|| at
+    tp as without them, with or without plans; one 10 ms stall 60 ms before tp costs the
+    prescribed time without plans, and nothing with them: the plant integrates the periods
+    it missed with the plan's entry of each.  Measured: 1.70e-9 without stalls, the 12 sets
+    of early stalls 1.0000001x that; the late stall: plans 1.70e-9, none 9.3e-4,
+    ``model`` 3.2e-4; a 70 ms stall 30 ms before tp (17 periods, the plan 20): plans 1.70e-9,
+    none 0.20, model 25; one of 80 ms (longer than the plan) 1.6e-3.
     """
     cfg = ClosedLoopConfig.from_file(example_path("example1_ntv"))
     cfg.plant["rate_hz"] = cfg.controller["rate_hz"] = 250.0
@@ -120,8 +143,10 @@ def test_a_stall_costs_the_prescribed_time_only_close_to_tp(example_path):
         stalls = [(s, min(s + rng.uniform(0.002, 0.03), 2.25)) for s in starts]
         worst = max(worst, norm(stalls))
     assert worst <= 2.0 * base, f"{worst:.3g} with stalls before tp - 0.25 s, {base:.3g} without"
-    late = [(2.441, 2.451)]
-    assert norm(late) > 2e4 * base
-    assert norm(late, compensation="none") > 2e4 * base
+    for late in ([(2.441, 2.451)], [(2.40, 2.47)]):
+        assert norm(late) <= 2.0 * base, late
+        assert norm(late, compensation="none") > 2e4 * base
+        assert norm(late, compensation="model") > 2e4 * base
+    assert norm([(2.38, 2.46)]) > 1e4 * base       # longer than the plan: not covered
     with pytest.raises(ValueError, match="stalls"):
         norm([(1.0, 0.5)])

@@ -1,7 +1,8 @@
 """The plant's own topics (``interface: state``, the default): the wire convention of the loop.
 
 ``state`` ("t,x1..xn"), ``output`` ("t,y"), in real time ``applied_control`` ("t,u"), and
-``/clock`` (the sample time, for ``use_sim_time``) out; ``control`` ("t,u") in.
+``/clock`` (the sample time, for ``use_sim_time``) out; ``control`` ("t,u") and, in real
+time, ``control_plan`` ("t,u1..um") in.
 
 :class:`CanonicalInterface` and :class:`pt_plant_sim.joint_mode.JointInterface` have the
 same small protocol (:class:`PlantInterface`), which :class:`pt_plant_sim.plant_node.PlantNode`
@@ -47,15 +48,18 @@ class PlantInterface(Protocol):
     def held_control(self, now: float) -> float:
         """Real time: the control to apply over the period that starts at this tick."""
 
-    def caught_up_control(self) -> float:
-        """Real time: the control held over the periods a late tick missed (no event)."""
+    def caught_up_control(self, t: float) -> float:
+        """Real time: the control held over the period from ``t`` that a late tick missed
+        (no event).
+        """
 
     def diagnostics(self) -> list[tuple[str, object]]:
         """Values for the plant's ``/diagnostics``."""
 
 
 class CanonicalInterface:
-    """``state``, ``output``, ``applied_control`` and ``/clock`` out, ``control`` in.
+    """``state``, ``output``, ``applied_control`` and ``/clock`` out, ``control`` and
+    ``control_plan`` in.
 
     Parameters
     ----------
@@ -76,6 +80,8 @@ class CanonicalInterface:
         self.pub_clock = (node.managed("lifecycle_publisher", node.create_lifecycle_publisher(
             ClockMsg, "/clock", DATA_QOS)) if v["publish_clock"] else None)
         node.managed_input("control", node._on_control, input_qos(reliability, v["lockstep"]))
+        if not v["lockstep"]:
+            node.managed_input("control_plan", node._on_plan, input_qos(reliability, False))
         self.gate = StartGate(MATCH_WAIT_S)
         self.output_first = False   # output feedback only: an observer waits for y
 
@@ -121,11 +127,14 @@ class CanonicalInterface:
         return verdict in (START, START_UNMATCHED)
 
     def held_control(self, now: float) -> float:
-        """The latest control, or ``stale_control`` once it is older than ``control_timeout``."""
+        """The newest control (a plan's entry for this sample), or ``stale_control`` once it
+        is older than ``control_timeout``.
+        """
         node = self.node
         v = node.params.values
         timeout = v["control_timeout"]
-        u, received = node.held.get()
+        held = node.held.get()
+        u, received = held.at(node.t, node.dt), held.received
         if timeout > 0.0 and now - max(received, node._timeout_from) > timeout:
             if not node.stale:
                 node.stale = True
@@ -140,9 +149,13 @@ class CanonicalInterface:
             node.health.event("control_fresh", "control fresh again")
         return u
 
-    def caught_up_control(self) -> float:
+    def caught_up_control(self, t: float) -> float:
+        """The control held over the missed period from ``t``: a plan's entry for it, else
+        the newest control (what the next report says the caught-up periods held:
+        :class:`pt_core.predict.AppliedControls`), the last one applied once stale.
+        """
         node = self.node
-        return node.u if node.stale else node.held.get()[0]
+        return node.u if node.stale else node.held.get().at(t, node.dt)
 
     def diagnostics(self) -> list[tuple[str, object]]:
         return []

@@ -67,8 +67,8 @@ class JointInterface:
         """u of the latest valid command (held, as a forward command controller does)."""
         return self.command.get()
 
-    def caught_up_control(self) -> float:
-        """The held command also over the periods a late tick missed."""
+    def caught_up_control(self, t: float) -> float:
+        """The held command also over the periods a late tick missed (``t``: the period's)."""
         return self.command.get()
 
     def publish_sample(self, u: Optional[float] = None) -> None:

@@ -2,7 +2,8 @@
 
 Publishes ``state`` ("t,x1..xn"), ``output`` ("t,y"), ``/clock`` (the sample
 time, for ``use_sim_time``), ``~/status`` ("t,k,done,u,stale") and
-``/diagnostics``; subscribes ``control`` ("t,u"); ``~/reset``
+``/diagnostics``; subscribes ``control`` ("t,u") and, in real time, ``control_plan``
+("t,u1..um": the controls for the m samples after t); ``~/reset``
 (std_srvs/Trigger) restarts the episode at t = 0 from ``x0``.
 
 Sample k is taken at t_k = k / rate_hz; between samples the plant is
@@ -23,11 +24,15 @@ then deterministic under any CPU load and runs as fast as the nodes answer
 (not at ``rate_hz``).  Real time: a thread of its own
 (:class:`pt_ros_common.realtime.DeadlineClock`, at the node's ``sched_priority``) wakes at
 the absolute deadlines of ``rate_hz``, publishes sample k and integrates to k + 1 with
-the latest control received; the executor's thread only takes the controls and hands the
-newest over (:class:`pt_ros_common.realtime.Latest`), and a lock keeps an episode's state
+the newest control received, or the entry for sample k of the newest plan
+(:class:`pt_core.predict.HeldControl`: newest by the sample it was computed from; after a
+plan's last entry that entry is held); the executor's thread only takes the controls and
+hands the newest over (:class:`pt_ros_common.realtime.Latest`), and a lock keeps an
+episode's state
 whole between the two threads (reset, parameters, diagnostics).  Simulated time keeps wall
 time (:class:`pt_ros_common.realtime.WallClockSync`): a tick that comes late (a loaded
-machine) first integrates the periods it missed with the control held, so sample k is the
+machine) first integrates the periods it missed with the control held (a plan's entry for
+each), so sample k is the
 state at k / rate_hz seconds of wall time after the episode's start; those samples are not
 published, and ``/diagnostics`` counts them (``timer.caught_up_periods``; a gap of more
 than :data:`MAX_CATCH_UP_S` is not integrated but re-phased, ``events.clock_jump``).
@@ -66,11 +71,13 @@ from std_srvs.srv import Trigger  # noqa: E402
 
 from pt_core.config import build_plant  # noqa: E402
 from pt_core.joint import check_plant_interface  # noqa: E402
+from pt_core.predict import MAX_PLAN_STEPS, HeldControl  # noqa: E402
 from pt_core.simulate import sample_index, sample_time  # noqa: E402
 from pt_plant_sim.canonical_mode import CanonicalInterface  # noqa: E402
 from pt_plant_sim.joint_mode import JointInterface  # noqa: E402
 from pt_ros_common.health import DurationHistogram, TimerStats  # noqa: E402
 from pt_ros_common.lifecycle import ManagedNode  # noqa: E402
+from pt_ros_common.messages import field_labels  # noqa: E402
 from pt_ros_common.node_main import run_node  # noqa: E402
 from pt_ros_common.qos import STATUS_QOS  # noqa: E402
 from pt_ros_common.realtime import Latest, WallClockSync  # noqa: E402
@@ -92,10 +99,10 @@ class PlantNode(ManagedNode):
         self.work = DurationHistogram()   # real time: from a tick's wake-up to its end
         self.io = None   # the topics: CanonicalInterface or JointInterface (setup)
         # real time: the episode's state is shared by the clock's thread (ticks) and the
-        # executor's (reset, parameters, diagnostics); the newest control comes through
-        # ``held`` as one (u, monotonic time received) pair
+        # executor's (reset, parameters, diagnostics); the newest control or plan comes
+        # through ``held`` as one HeldControl
         self._lock = threading.Lock()
-        self.held = Latest((0.0, time.monotonic()))
+        self.held = Latest(self._nothing_held())
 
     # -- lifecycle ---------------------------------------------------------------------------
     def setup(self, built) -> None:
@@ -138,7 +145,7 @@ class PlantNode(ManagedNode):
         self.k = 0
         self.x = np.array(self.x0, dtype=float)
         self.u = 0.0
-        self.held.put((0.0, time.monotonic()))
+        self.held.put(self._nothing_held())
         self._timeout_from = time.monotonic()   # control timeouts count from the start
         self.stale = False
         self.timing.reset()
@@ -262,15 +269,30 @@ class PlantNode(ManagedNode):
             self.health.event("clock_jump", f"tick more than {MAX_CATCH_UP_S} s late at t = "
                                             f"{self.t}: wall clock re-phased, not integrated")
             return True
-        # the control the plant held meanwhile, without counting these periods as samples
-        # (events.stale_control counts published samples)
-        u = self.io.caught_up_control()
+        # the control the plant held meanwhile (a plan's entry for each period), without
+        # counting these periods as samples (events.stale_control counts published samples)
         for _ in range(behind):
-            self._advance(u)
+            self._advance(self.io.caught_up_control(self.t))
             self.sync.integrated()
             if self.done:
                 return False
         return True
+
+    @staticmethod
+    def _nothing_held() -> HeldControl:
+        """u = 0 until the episode's first control (any control is newer)."""
+        return HeldControl(-math.inf, 0.0, (), time.monotonic())
+
+    def _hold(self, new: HeldControl) -> None:
+        """Real time: hand ``new`` to the clock's thread if it is newer than the one held; a
+        control computed from a sample the plant has not published (an old episode's, after
+        a reset) is counted and never applied.
+        """
+        if new.source > self.t:
+            self.health.event("control_for_unpublished_sample", f"control from t = "
+                              f"{new.source} at sample t = {self.t}: not applied")
+        elif self.held.get().newer(new):
+            self.held.put(new)   # the clock's thread takes it at its tick
 
     def _on_control(self, msg: Float64MultiArray) -> None:
         res = self.health.accept(msg, ["t", "u"], "control")
@@ -279,7 +301,7 @@ class PlantNode(ManagedNode):
         t, (u,) = res
         self._note_latency(t)
         if not self.lockstep:
-            self.held.put((u, time.monotonic()))   # the clock's thread takes it at its tick
+            self._hold(HeldControl(t, u, (), time.monotonic()))
             return
         if self.done or not self.started:
             return  # the answer to the last sample, or a control before the episode
@@ -292,6 +314,14 @@ class PlantNode(ManagedNode):
             return
         self._advance(u)
         self._publish_sample()
+
+    def _on_plan(self, msg: Float64MultiArray) -> None:
+        """Real time: a plan ("t,u1..um"), the controls for the m samples after t."""
+        m = min(max(len(msg.data) - 1, 1), MAX_PLAN_STEPS)
+        res = self.health.accept(msg, field_labels("u", m), "control_plan")
+        if res is not None:
+            t, controls = res
+            self._hold(HeldControl(t, controls[0], tuple(controls), time.monotonic()))
 
     def _note_latency(self, t: float) -> None:
         """Loop latency: publishing sample k to the first control stamped t_k arriving."""

@@ -1,0 +1,103 @@
+"""The plant takes plans (``control_plan``) in real time: each sample gets its own entry.
+
+The probe plays the controller of a real-time plant process (Example 1, 100 Hz) and reads
+what the plant says it applied (``applied_control``): a plan's entry j acts from the sample
+j periods after the plan's own; after the last entry that one is held; a newer control (by
+the sample it was computed from) replaces a plan and an older plan does not replace it; a
+plan from a sample the plant has not published is counted and never applied; malformed
+plans are dropped by cause; the plant lives through all of it.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from diagnostic_msgs.msg import DiagnosticArray
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
+
+from pt_ros_common.messages import field_labels, make_array
+from pt_ros_common.qos import DATA_QOS
+from pt_ros_common.testing import derived_params, samples_by_time
+from ros_harness import CONFIG, alive, spin_for, wait_diagnostics
+
+RATE = 100.0
+STEPS = 30
+
+
+def _plan(t: float, controls) -> Float64MultiArray:
+    return make_array(t, list(controls), field_labels("u", len(controls)))
+
+
+def _raw(label: str | None, data) -> Float64MultiArray:
+    dims = [] if label is None else [MultiArrayDimension(label=label, size=len(data),
+                                                         stride=len(data))]
+    return Float64MultiArray(layout=MultiArrayLayout(dim=dims, data_offset=0),
+                             data=[float(v) for v in data])
+
+
+def test_the_plant_applies_each_samples_entry_of_the_newest_plan(ros):
+    params = derived_params(CONFIG / "example1_ntv.yaml", ros.tmp / "plan.yaml",
+                            **{"/**": {"lockstep": False, "rate_hz": RATE}},
+                            plant={"duration": 60.0, "autostart": False,
+                                   "control_timeout": 0.0})
+    applied = ros.collect("applied_control")
+    state = ros.collect("state")
+    diag = ros.collect("/diagnostics", DiagnosticArray)
+    plant = ros.start("pt_plant_sim", "plant_node", params)
+    pub_control = ros.node.create_publisher(Float64MultiArray, "control", DATA_QOS)
+    pub_plan = ros.node.create_publisher(Float64MultiArray, "control_plan", DATA_QOS)
+    ros.spin_until(lambda: pub_plan.get_subscription_count() > 0
+                   and pub_control.get_subscription_count() > 0, 30.0, "the plant")
+    ros.wait_matched([applied.sub, state.sub, diag.sub])
+    ros.call_trigger("/plant/reset")
+    ros.spin_until(lambda: len(state) > 5, 30.0, "the plant's first samples")
+
+    def newest() -> float:
+        return state[-1].data[0]
+
+    def reports_from(t0: float) -> dict[int, float]:
+        ta, ua = samples_by_time(applied)
+        return {round(t * RATE): float(u) for t, u in zip(ta, ua[:, 0]) if t >= t0}
+
+    # a plan from the newest sample: entry j = 1000 + j for the sample j periods later
+    t_s = newest()
+    k_s = round(t_s * RATE)
+    pub_plan.publish(_plan(t_s, [1000.0 + j for j in range(1, STEPS + 1)]))
+    ros.spin_until(lambda: newest() > t_s + (STEPS + 10) / RATE, 30.0, "the plan's samples")
+    got = {k: u for k, u in reports_from(t_s).items() if u >= 1000.0}
+    assert len(got) >= STEPS // 2, got              # a loaded probe may miss some reports
+    for k, u in got.items():
+        assert u == 1000.0 + min(k - k_s, STEPS), (k, u)   # its own entry, then the last
+    assert max(got) - k_s > STEPS                   # the last entry held after the plan
+
+    # a control computed from a later sample replaces the plan; an older plan does not
+    t_c = newest()
+    pub_control.publish(make_array(t_c, [-5.0], ["t", "u"]))
+    ros.spin_until(lambda: -5.0 in reports_from(t_c).values(), 10.0, "the control applied")
+    t_old = min(k for k, u in reports_from(t_c).items() if u == -5.0) / RATE
+    pub_plan.publish(_plan(t_s, [2000.0] * STEPS))   # from t_s < t_c: older
+    spin_for(ros, 0.2)
+    # from a sample the plant has not published (another episode's): never applied
+    pub_plan.publish(_plan(t_old + 100.0, [3000.0] * STEPS))
+    spin_for(ros, 0.2)
+    bad = Counter()
+    for msg, cause in ((_raw("t,u1,u2", [t_old, 7777.0, 7777.0, 7777.0]), "labels"),
+                       (_raw("t,x1", [t_old, 7777.0]), "labels"),
+                       (_raw(None, [t_old, 7777.0]), "labels"),
+                       (_plan(t_old, [7777.0, float("nan")]), "non_finite"),
+                       (_raw("t", [t_old]), "labels")):       # no entry at all
+        pub_plan.publish(msg)
+        bad[f"control_plan:{cause}"] += 1
+        spin_for(ros, 0.2)   # in real time an input keeps the newest only: one at a time
+    spin_for(ros, 1.0)
+    after = reports_from(t_old)
+    assert len(after) > 10 and set(after.values()) == {-5.0}, set(after.values())
+
+    def counted(lvl, msg, v) -> bool:
+        dropped = {k[len("dropped."):]: int(n) for k, n in v.items()
+                   if k.startswith("dropped.control_plan")}
+        return dropped == dict(bad) and \
+            int(v.get("events.control_for_unpublished_sample", 0)) >= 1
+    wait_diagnostics(ros, diag, "/plant", counted, 10.0,
+                     f"the plant to count {dict(bad)} and the plan from the future")
+    assert alive(ros) == ["plant_node"] and plant.poll() is None
