@@ -114,9 +114,10 @@ def test_example1_realtime_reaches_the_origin_by_tp(ros, composed):
     if lost:
         pytest.skip(f"the plant did not apply plans within {WINDOW} s of tp ({lost}): "
                     f"||x(tp)|| = {at_tp:.3g} is not judged")
-    # with the schedule kept: measured 1.70e-9 to 1.73e-9 in 27 runs (half composed), most
-    # with two busy loops beside, one with FIFO bursts that lost periods before the window;
-    # lockstep at 250 Hz with tp = 2.5 s: 1.679e-9.  The bound is 10x
+    # with the plans applied: measured 1.70e-9 to 1.79e-9 in 8 runs (half composed), 6 of
+    # them with two SCHED_FIFO 60 processes bursting 15 ms beside (17-26 periods caught up;
+    # before plans such runs gave up to 0.017); lockstep at 250 Hz with tp = 2.5 s:
+    # 1.679e-9.  The bound is 10x
     assert at_tp < 1.7e-8
 
 
