@@ -5,8 +5,8 @@ Theorem 2), publishes ``control`` ("t,u": the sample time of the input it was
 computed from, and u), ``~/status`` ("t,phase,mu,u,u_raw,saturated,stale") and
 ``/diagnostics``; in real time also ``control_plan`` ("t,u1..um": the controls for
 the m = ``latency.plan_steps`` samples after t, with ``latency.compensation: plan``,
-the default: :class:`pt_core.predict.ControlPlanner`; ``control`` then carries u1);
-``~/reset`` (std_srvs/Trigger) starts a new episode.
+which the default ``auto`` is on ``state``: :class:`pt_core.predict.ControlPlanner`;
+``control`` then carries u1); ``~/reset`` (std_srvs/Trigger) starts a new episode.
 
 Lockstep (``lockstep: true``): one control per input sample, published from
 the subscription callback, so the closed loop is deterministic.  Real time:
@@ -121,7 +121,7 @@ class ControllerNode(ManagedNode):
     def stop(self) -> None:
         """u = 0 once (stamped with the last input's time), then silence."""
         t = self.last_input[0] if self.last_input is not None else 0.0
-        self.pub.publish(t, [0.0])
+        self._publish_override(t, 0.0)
         self.status_pub.publish(t, [-1.0, 0.0, 0.0, 0.0, 0.0, float(self.stale)])
         self.health.event("deactivated", f"published u = 0 for t = {t}; not answering")
 
@@ -197,8 +197,17 @@ class ControllerNode(ManagedNode):
             self.health.set_state(DiagnosticStatus.WARN,
                                   f"input older than {timeout} s: publishing {action} u = {u}")
         self.health.event("stale_input", f"no {self.topic} for > {timeout} s; u = {u} ({action})")
-        self.pub.publish(t, [u])
+        self._publish_override(t, u)
         self.status_pub.publish(t, [-1.0, 0.0, u, u, 0.0, 1.0])
+
+    def _publish_override(self, t: float, u: float) -> None:
+        """``u`` for the plant from now on, instead of the law (deactivated, stale input),
+        stamped with the last input's time ``t``: as a control and, once plans went out, as a
+        plan of u only (a plant holds a plan over a control of the same sample).
+        """
+        self.pub.publish(t, [u])
+        if self.planner is not None and self.planner.planned:
+            self.plan_pub.publish(t, [u] * self.planner.steps)
 
     def _evaluate(self, t: float, x: list[float]) -> None:
         if self._planning():
@@ -213,26 +222,25 @@ class ControllerNode(ManagedNode):
         self._publish(t, out)
 
     def _evaluate_plan(self, t: float, x: list[float]) -> None:
-        """``latency.compensation: plan``: the controls of the next ``latency.plan_steps``
-        samples on ``control_plan``, then the first of them on ``control`` (published after
-        the plan: a plant that took the control before the plan would hold it at a later
-        sample too, where the plan has another entry).
+        """``latency.compensation: plan``: the first control of the plan on ``control`` as
+        soon as it is known (the plant's next sample needs no more), then the controls of
+        the next ``latency.plan_steps`` samples on ``control_plan``.
         """
-        outs = []
-
         def law(t_j: float, x_j: list) -> float:
             out = self._law(t_j, x_j, t)
             if out is None:
                 raise _LawFailed
-            outs.append(out)
+            if first:
+                first.pop()
+                self._publish(t, out)
             return out.u
 
+        first = [True]
         try:
             controls = self.planner.plan(t, x, law)
-        except _LawFailed:   # counted; no part of a plan cut short is sent
+        except _LawFailed:   # counted; a plan cut short is not sent
             return
         self.plan_pub.publish(t, controls)
-        self._publish(t, outs[0])
 
     def _law(self, t_law: float, x_law, t: float):
         """The law's output at ``(t_law, x_law)`` for the input of time ``t``: finite (u = 0

@@ -623,31 +623,54 @@ class ControlPlanner:
 
 
 class HeldControl(NamedTuple):
-    """What a plant holds: the newest control or plan, by the sample it was computed from.
+    """What a plant holds: the newest single control and the newest plan, each by the sample
+    it was computed from.
 
     A control ``(t, u)`` acts from the plant's next sample on; a plan ``(t, u_1..u_m)``
     (``control_plan``) gives u_j for the sample j periods after t, and its last entry after
-    that.  Controls and plans come on two topics with no order between them: the newer is
-    the one computed from the later sample, and of one sample the plan (:meth:`newer`).
+    that.  The controller publishes a plan's first entry as a control too, first, so that the
+    next sample need not wait for the rest of the plan; the two come on topics with no order
+    between them.  So at a sample the plan gives the control when it is from the same sample
+    as the control or a later one; when the control is newer, the control gives its own next
+    sample, and an older plan that still covers a later sample gives that one (the control is
+    the law for its next sample only, the plan's entry the law for that later sample).
     """
 
-    source: float            #: sample time of the input it was computed from
-    u: float                 #: a single control (a plan's first entry)
-    plan: tuple = ()         #: a plan's controls, () for a single control
-    received: float = 0.0    #: monotonic time of its arrival
+    control_source: float = -math.inf   #: sample time the control was computed from
+    u: float = 0.0                      #: the control
+    plan_source: float = -math.inf      #: sample time the plan was computed from
+    plan: tuple = ()                    #: the plan's controls, u_1..u_m
+    received: float = 0.0               #: monotonic time the newer of the two arrived
+
+    def with_control(self, source: float, u: float, received: float
+                     ) -> Optional["HeldControl"]:
+        """The hold with the control ``(source, u)``, or None if it is older than the one held
+        (one of the same sample replaces it: the controller's u = 0 when deactivated).
+        """
+        if source < self.control_source:
+            return None
+        return self._replace(control_source=source, u=float(u), received=received)
+
+    def with_plan(self, source: float, controls: Sequence[float], received: float
+                  ) -> Optional["HeldControl"]:
+        """The hold with the plan ``(source, controls)``, or None if it is older than the one
+        held (one of the same sample replaces it).
+        """
+        if source < self.plan_source or not controls:
+            return None
+        return self._replace(plan_source=source, plan=tuple(map(float, controls)),
+                             received=received)
 
     def at(self, t: float, dt: float) -> float:
         """The control for the period from the sample at ``t``."""
-        if not self.plan:
-            return self.u
-        j = int(round((t - self.source) / dt))
-        return self.plan[min(max(j, 1), len(self.plan)) - 1]
-
-    def newer(self, other: "HeldControl") -> bool:
-        """Whether ``other`` replaces this one."""
-        if other.source != self.source:
-            return other.source > self.source
-        return bool(other.plan) or not self.plan
+        if self.plan:
+            j = int(round((t - self.plan_source) / dt))
+            entry = self.plan[min(max(j, 1), len(self.plan)) - 1]
+            if self.plan_source >= self.control_source:
+                return entry
+            if j <= len(self.plan) and round((t - self.control_source) / dt) > 1:
+                return entry
+        return self.u
 
 
 def held_by_stamp(recent: Sequence[tuple[float, float]], t_prev: float, dt: float,

@@ -185,7 +185,7 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         push(when, "tick")
         slot = max(slot + 1, int(when / dt) + 1)
 
-    plant_u = [HeldControl(-math.inf, before.u[k0 - 1] if k0 else 0.0)]
+    plant_u = [HeldControl(u=before.u[k0 - 1] if k0 else 0.0)]
     k = [k0]
     published_t: list = []
     published_x: list = []
@@ -225,10 +225,13 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
                 out = law.compute(tj, tuple(xj))
                 return out.u if math.isfinite(out.u) else 0.0
             plan = planner.plan(t, xin, ev)
+            # the first entry goes out as a control at once, the plan a callback later
             ready = start + clock.draw(timing.compute)
-            push(ready + clock.draw(timing.hop), "plan", HeldControl(t, plan[0], tuple(plan)))
+            push(ready + clock.draw(timing.hop), "u", (t, plan[0]))
             if obs is not None:
                 push(ready + clock.draw(timing.hop), "u_obs", (t, plan[0]))
+            ready += clock.draw(timing.compute)
+            push(ready + clock.draw(timing.hop), "plan", (t, plan))
             ctl["busy"] = ready
             push(ready, "ctl_free")
             return
@@ -243,7 +246,7 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         if comp is not None:
             comp.sent(t, pred, u)
         ready = start + clock.draw(timing.compute)
-        push(ready + clock.draw(timing.hop), "u", HeldControl(t, u))
+        push(ready + clock.draw(timing.hop), "u", (t, u))
         if obs is not None:
             push(ready + clock.draw(timing.hop), "u_obs", (t, u))
         ctl["busy"] = ready
@@ -279,8 +282,10 @@ def simulate_realtime(cfg: ClosedLoopConfig, timing: RealtimeTiming, duration: f
         if what == "tick":
             tick(when)
         elif what in ("u", "plan"):
-            if plant_u[0].newer(data):
-                plant_u[0] = data
+            held = plant_u[0]
+            held = held.with_control(*data, when) if what == "u" else \
+                held.with_plan(*data, when)
+            plant_u[0] = held or plant_u[0]
         elif what == "applied":
             if comp is not None:
                 comp.report(*data)

@@ -313,17 +313,25 @@ def test_a_plan_without_a_report_starts_from_the_newest_plan_sent():
         ControlPlanner([0.0], 1000.0, steps=0)
 
 
-def test_the_plant_holds_the_newest_by_the_sample_it_was_computed_from():
+def test_the_plant_holds_the_newest_control_and_plan_by_the_sample_each_came_from():
     dt = 1e-3
-    nothing = HeldControl(-math.inf, 0.0)
-    control = HeldControl(5 * dt, 2.0)
-    plan = HeldControl(5 * dt, 3.0, (3.0, 4.0, 5.0))
-    assert nothing.newer(control) and control.newer(plan) and not plan.newer(control)
-    assert not control.newer(HeldControl(4 * dt, 9.0, (9.0,)))        # older: kept out
-    assert plan.newer(HeldControl(6 * dt, 7.0))                        # newer sample: wins
-    assert control.at(100 * dt, dt) == 2.0                            # a control: always
-    # entry j acts from j periods after the plan's sample; the last one held after it
-    assert [plan.at(k * dt, dt) for k in range(4, 11)] == [3.0, 3.0, 3.0, 4.0, 5.0, 5.0, 5.0]
+    held = HeldControl()
+    assert held.at(0.0, dt) == 0.0                                   # nothing yet: 0
+    held = held.with_control(5 * dt, 2.0, 1.0)
+    assert held.at(6 * dt, dt) == 2.0 and held.at(50 * dt, dt) == 2.0   # a control: held
+    assert held.with_control(4 * dt, 9.0, 2.0) is None                # older: kept out
+    plan = held.with_plan(5 * dt, [3.0, 4.0, 5.0], 3.0)
+    assert plan.received == 3.0 and plan.with_plan(4 * dt, [1.0], 4.0) is None
+    # of the same sample the plan gives every sample: entry j from j periods after it on,
+    # the last one held after it
+    assert [plan.at(k * dt, dt) for k in range(5, 11)] == [3.0, 3.0, 4.0, 5.0, 5.0, 5.0]
+    # a control of a later sample: its own next sample, then the older plan where it covers
+    newer = plan.with_control(6 * dt, 7.0, 5.0)
+    assert [newer.at(k * dt, dt) for k in range(7, 11)] == [7.0, 5.0, 7.0, 7.0]
+    # the same sample again replaces (the controller's u = 0 when deactivated)
+    stop = newer.with_control(6 * dt, 0.0, 6.0).with_plan(6 * dt, [0.0, 0.0], 6.0)
+    assert [stop.at(k * dt, dt) for k in range(7, 12)] == [0.0] * 5
+    assert plan.with_plan(6 * dt, [], 7.0) is None                    # an empty plan: none
 
 
 def test_compensation_auto_plans_on_the_state_only():

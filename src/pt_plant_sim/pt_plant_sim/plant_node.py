@@ -25,8 +25,8 @@ then deterministic under any CPU load and runs as fast as the nodes answer
 (:class:`pt_ros_common.realtime.DeadlineClock`, at the node's ``sched_priority``) wakes at
 the absolute deadlines of ``rate_hz``, publishes sample k and integrates to k + 1 with
 the newest control received, or the entry for sample k of the newest plan
-(:class:`pt_core.predict.HeldControl`: newest by the sample it was computed from; after a
-plan's last entry that entry is held); the executor's thread only takes the controls and
+(:class:`pt_core.predict.HeldControl`: each newest by the sample it was computed from; after
+a plan's last entry that entry is held); the executor's thread only takes the controls and
 hands the newest over (:class:`pt_ros_common.realtime.Latest`), and a lock keeps an
 episode's state
 whole between the two threads (reset, parameters, diagnostics).  Simulated time keeps wall
@@ -281,17 +281,20 @@ class PlantNode(ManagedNode):
     @staticmethod
     def _nothing_held() -> HeldControl:
         """u = 0 until the episode's first control (any control is newer)."""
-        return HeldControl(-math.inf, 0.0, (), time.monotonic())
+        return HeldControl(received=time.monotonic())
 
-    def _hold(self, new: HeldControl) -> None:
-        """Real time: hand ``new`` to the clock's thread if it is newer than the one held; a
-        control computed from a sample the plant has not published (an old episode's, after
-        a reset) is counted and never applied.
+    def _hold(self, source: float, update) -> None:
+        """Real time: hand the clock's thread ``update(held)`` (a control or a plan computed
+        from sample ``source`` added), unless it is None (older than the one held); one
+        computed from a sample the plant has not published (an old episode's, after a reset)
+        is counted and never applied.
         """
-        if new.source > self.t:
+        if source > self.t:
             self.health.event("control_for_unpublished_sample", f"control from t = "
-                              f"{new.source} at sample t = {self.t}: not applied")
-        elif self.held.get().newer(new):
+                              f"{source} at sample t = {self.t}: not applied")
+            return
+        new = update(self.held.get())
+        if new is not None:
             self.held.put(new)   # the clock's thread takes it at its tick
 
     def _on_control(self, msg: Float64MultiArray) -> None:
@@ -301,7 +304,7 @@ class PlantNode(ManagedNode):
         t, (u,) = res
         self._note_latency(t)
         if not self.lockstep:
-            self._hold(HeldControl(t, u, (), time.monotonic()))
+            self._hold(t, lambda held: held.with_control(t, u, time.monotonic()))
             return
         if self.done or not self.started:
             return  # the answer to the last sample, or a control before the episode
@@ -321,7 +324,7 @@ class PlantNode(ManagedNode):
         res = self.health.accept(msg, field_labels("u", m), "control_plan")
         if res is not None:
             t, controls = res
-            self._hold(HeldControl(t, controls[0], tuple(controls), time.monotonic()))
+            self._hold(t, lambda held: held.with_plan(t, controls, time.monotonic()))
 
     def _note_latency(self, t: float) -> None:
         """Loop latency: publishing sample k to the first control stamped t_k arriving."""
