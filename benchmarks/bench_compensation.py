@@ -3,9 +3,9 @@
     tools/with_env.sh .venv python benchmarks/bench_compensation.py [--seeds 8] [--json]
 
 Runs pt_core.realtime_sim (the nodes' real-time loop, event by event, with the nodes'
-LatencyCompensator and AppliedControls; no ROS, no wall clock) on Example 1 (state
-feedback) and Example 2 (output feedback, in real time from 3.5 s, the lockstep state
-before) at 1 kHz, for each timing profile and seed, in these variants:
+ControlPlanner, LatencyCompensator, HeldControl and AppliedControls; no ROS, no wall clock)
+on Example 1 (state feedback) and Example 2 (output feedback, in real time from 3.5 s, the
+lockstep state before) at 1 kHz, for each timing profile and seed, in these variants:
 
 ``none``
     no compensation, the plant reporting its control (the reference of every ratio);
@@ -57,11 +57,12 @@ PROFILES = {
 VARIANTS = {
     "none": dict(compensation="none"),
     "none_by_stamp": dict(compensation="none", report=False),
-    "model_no_report": dict(report=False, settle=1),
-    "model_settle1": dict(settle=1),
+    "model_no_report": dict(compensation="model", report=False, settle=1),
+    "model_settle1": dict(compensation="model", settle=1),
     "model": dict(compensation="model"),
-    "model_periods2": dict(periods=2),
+    "model_periods2": dict(compensation="model", periods=2),
     "plan": dict(compensation="plan"),
+    "auto": {},
 }
 
 EXAMPLES = {"example1_ntv": 0.0, "example2_output_feedback": 3.5}   # real time from

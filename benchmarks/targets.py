@@ -87,10 +87,11 @@ TARGETS: dict[str, Target] = {t.key: t for t in (
     Target("soak_growth", "soak: RSS growth of each node (fitted slope)", "<", 5.0,
            "MB / 10 min", label="slope "),
     Target("soak_lost", "soak: state samples lost by the recorder", "==", 0.0),
-    Target("realtime_ex1_norm", "real time, Example 1 with latency compensation: the norm of x at "
-           "tp, median of the episodes (also no worse than without compensation)", "<=", 1e-8),
-    Target("realtime_ex2_norm", "real time, Example 2 in one process with latency compensation: "
-           "the norm of x at tp, median (also no worse than without)", "<=", 1e-3),
+    Target("realtime_ex1_norm", "real time, Example 1 with the defaults (plans): the norm of x "
+           "at tp, median of the episodes (also no worse than without compensation)", "<=",
+           1e-8),
+    Target("realtime_ex2_norm", "real time, Example 2 in one process with the defaults (no "
+           "compensation on an estimate): the norm of x at tp, median", "<=", 1e-3),
     Target("realtime_ex2_norm_fifo", "the same, sched_priority 50", "<=", 1e-4),
     Target("realtime_jitter_ratio", "1 kHz real time, default scheduling: p99 jitter / a bare "
            "rclpy timer's at the same time (median of paired rounds)", "<=", 1.5,

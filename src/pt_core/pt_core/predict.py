@@ -18,11 +18,12 @@ Phi = exp(A dt), Gamma = int_0^dt exp(A s) B ds (one matrix exponential of the a
 matrix [[A, B], [0, 0]]), and evaluates the law at (t_{k+m}, x_{k+m}).  The same for output
 feedback: the observer's estimate at t_k is predicted forward.
 
-With ``latency.compensation: plan`` (the default) the controller does not guess m: it sends
-the controls of the next samples, each the law at its own sample time and predicted state
-(:class:`ControlPlanner`), and the plant applies at each sample the newest plan's entry for
-it (:class:`HeldControl`): a delay that changes from one control to the next changes which
-plan an entry comes from, never the time the law was evaluated for.
+With ``latency.compensation: plan`` (what the default ``auto`` does on the plant's state)
+the controller does not guess m: it sends the controls of the next samples, each the law at
+its own sample time and predicted state (:class:`ControlPlanner`), and the plant applies at
+each sample the newest plan's entry for it (:class:`HeldControl`): a delay that changes
+from one control to the next changes which plan an entry comes from, never the time the
+law was evaluated for.
 
 :class:`ModelPredictor` holds that integrator; :class:`ApplicationDelay` measures m from
 the arrival times of the inputs alone (the plant's timer sets the pace: the earliest arrival

@@ -58,7 +58,7 @@ def test_compensation_is_never_worse_than_none(configs, example, profile):
     estimate) against ``latency.compensation: none``, the plant reporting its control in
     both, seed by seed.  Measured over seeds 0-7 (compensated / none,
     benchmarks/bench_compensation.py): Example 1 quiet 8.6e-4 to 1.1e-3, loaded 5.0e-9 to
-    8.3e-8 (2.3e-14 on every seed: lockstep's), heavy timing 8.7e-12 to 6.5e-3; Example 2 1
+    8.3e-8 (2.3e-14 on every seed: lockstep's), heavy timing 1.3e-12 to 4.9e-6; Example 2 1
     (auto is none there: see the test of plans on an estimate below).
     """
     cfg = configs[example]
@@ -93,8 +93,8 @@ def test_plans_on_an_estimate_are_worse_than_none_which_is_why_auto_does_not_pla
     observer revises its estimate at every sample, the plant's entries come from plans of
     estimates of different ages as the delay changes, and the high gains near tp carry the
     revisions into u; the periods a late tick caught up held plan entries the observer does
-    not know (its reports carry the published samples' only).  Measured: 16x to 1500x worse
-    than none over seeds 0-7 (median 370x); with a constant delay plans equal lockstep
+    not know (its reports carry the published samples' only).  Measured: 13x to 1600x worse
+    than none over seeds 0-7 (median 590x); with a constant delay plans equal lockstep
     (2.6e-7).  ``auto`` therefore plans only on the state.
     """
     ex = "example2_output_feedback"
