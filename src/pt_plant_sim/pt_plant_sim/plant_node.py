@@ -28,14 +28,13 @@ the newest control received, or the entry for sample k of the newest plan
 (:class:`pt_core.predict.HeldControl`: each newest by the sample it was computed from; after
 a plan's last entry that entry is held); the executor's thread only takes the controls and
 hands the newest over (:class:`pt_ros_common.realtime.Latest`), and a lock keeps an
-episode's state
-whole between the two threads (reset, parameters, diagnostics).  Simulated time keeps wall
-time (:class:`pt_ros_common.realtime.WallClockSync`): a tick that comes late (a loaded
-machine) first integrates the periods it missed with the control held (a plan's entry for
-each), so sample k is the
-state at k / rate_hz seconds of wall time after the episode's start; those samples are not
-published, and ``/diagnostics`` counts them (``timer.caught_up_periods``; a gap of more
-than :data:`MAX_CATCH_UP_S` is not integrated but re-phased, ``events.clock_jump``).
+episode's state whole between the two threads (reset, parameters, diagnostics).  Simulated
+time keeps wall time (:class:`pt_ros_common.realtime.WallClockSync`): a tick that comes late
+(a loaded machine) first integrates the periods it missed with the control held (a plan's
+entry for each), so sample k is the state at k / rate_hz seconds of wall time after the
+episode's start; those samples are not published, and ``/diagnostics`` counts them
+(``timer.caught_up_periods``; a gap of more than :data:`MAX_CATCH_UP_S` is not integrated
+but re-phased, ``events.clock_jump``).
 With each published sample the plant says which control it holds from then on:
 ``applied_control`` ("t,u": u is applied over [t, t + 1/rate_hz)), what the observer
 integrates with and the controller's prediction starts from (only while someone
