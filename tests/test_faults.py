@@ -327,7 +327,10 @@ def test_best_effort_with_every_tenth_state_lost_still_identical(ros):
 def _realtime_controller(ros, ns: str, action: str):
     common = {"order": 3, "system.a": [0.0, 0.0, 0.0], "system.c": [1.0, 0.0, 0.0],
               "rate_hz": 50.0, "lockstep": False}
-    own = {"law": "ntv", "tp": 6.0, "input_timeout": 0.3, "stale_action": action}
+    # no compensation: the law on the input as it is, which the test recomputes (with the
+    # default, plans, u would be the law a period ahead on a predicted state)
+    own = {"law": "ntv", "tp": 6.0, "input_timeout": 0.3, "stale_action": action,
+           "latency.compensation": "none"}
     path = ros.tmp / f"{ns}.yaml"
     path.write_text(yaml.safe_dump({"/**": {"ros__parameters": common},
                                     f"/{ns}/controller": {"ros__parameters": own}}))
