@@ -66,7 +66,8 @@ def test_the_plant_applies_each_samples_entry_of_the_newest_plan(ros):
     t_s = newest()
     k_s = round(t_s * RATE)
     pub_plan.publish(_plan(t_s, [1000.0 + j for j in range(1, STEPS + 1)]))
-    ros.spin_until(lambda: newest() > t_s + (STEPS + 10) / RATE, 30.0, "the plan's samples")
+    ros.spin_until(lambda: max(reports_from(t_s), default=0) > k_s + STEPS + 10, 30.0,
+                   "the reports of the plan's samples and after")
     got = {k: u for k, u in reports_from(t_s).items() if u >= 1000.0}
     assert len(got) >= STEPS // 2, got              # a loaded probe may miss some reports
     for k, u in got.items():
@@ -82,7 +83,8 @@ def test_the_plant_applies_each_samples_entry_of_the_newest_plan(ros):
     pub_control.publish(make_array(t_a, [-5.0], ["t", "u"]))
     spin_for(ros, 0.2)
     pub_plan.publish(_plan((k_p - 1) / RATE, [4000.0] * STEPS))
-    ros.spin_until(lambda: newest() > t_a + (STEPS + 10) / RATE, 30.0, "the plan's samples")
+    ros.spin_until(lambda: max(reports_from(t_a), default=0) > k_p + STEPS + 10, 30.0,
+                   "the reports of the plan's samples and after")
     mixed = {k: u for k, u in reports_from(t_a).items() if u == -5.0 or u >= 2000.0}
     for k, u in mixed.items():
         if u != -5.0:
