@@ -226,6 +226,8 @@ class ControllerNode(ManagedNode):
         soon as it is known (the plant's next sample needs no more), then the controls of
         the next ``latency.plan_steps`` samples on ``control_plan``.
         """
+        first = [True]
+
         def law(t_j: float, x_j: list) -> float:
             out = self._law(t_j, x_j, t)
             if out is None:
@@ -235,7 +237,6 @@ class ControllerNode(ManagedNode):
                 self._publish(t, out)
             return out.u
 
-        first = [True]
         try:
             controls = self.planner.plan(t, x, law)
         except _LawFailed:   # counted; a plan cut short is not sent
@@ -337,7 +338,9 @@ class ControllerNode(ManagedNode):
         if not self.lockstep:
             self.comp = LatencyCompensator(v["system.a"], 1.0 / v["rate_hz"],
                                            v["latency.periods"], v["latency.settle"])
-            self.planner = ControlPlanner(v["system.a"], v["rate_hz"], v["latency.plan_steps"])
+            # one record of the plant's reports, the compensator's
+            self.planner = ControlPlanner(v["system.a"], v["rate_hz"], v["latency.plan_steps"],
+                                          self.comp.applied)
             self.plan_pub = self.managed_publisher(
                 "control_plan", field_labels("u", v["latency.plan_steps"]),
                 data_qos(self.params.deployment["qos.reliability"]))
@@ -359,8 +362,7 @@ class ControllerNode(ManagedNode):
         res = self.health.accept(msg, ["t", "u"], "applied_control")
         if res is not None:
             t, (u,) = res
-            self.comp.report(t, u)
-            self.planner.report(t, u)
+            self.comp.report(t, u)   # the planner reads the same reports
             if self._awaiting is not None and self.comp.applied.at(self._awaiting) is not None:
                 self._answer()
 

@@ -45,7 +45,8 @@ from scipy.linalg import expm
 from .params import SYSTEM_A, ParamSpec
 
 __all__ = ["ModelPredictor", "ApplicationDelay", "AppliedControls", "LatencyCompensator",
-           "Prediction", "ControlPlanner", "HeldControl", "held_by_stamp", "observe_over",
+           "Prediction", "ControlPlanner", "HeldControl", "plan_entry", "held_by_stamp",
+           "observe_over",
            "COMPENSATION", "PERIODS", "SETTLE", "PLAN_STEPS", "TRIGGER", "PARAMS",
            "COMPENSATION_MODES", "TRIGGERS", "MAX_PERIODS", "MAX_PLAN_STEPS",
            "compensation_mode"]
@@ -527,6 +528,13 @@ class LatencyCompensator:
         return held
 
 
+def plan_entry(controls: Sequence[float], j: int) -> float:
+    """The control a plan gives the sample ``j`` periods after its own: entry j (u_j), the
+    first before it and the last after it.
+    """
+    return controls[min(max(j, 1), len(controls)) - 1]
+
+
 class ControlPlanner:
     """The controller's plan: the controls of the next ``steps`` samples from one input.
 
@@ -549,6 +557,9 @@ class ControlPlanner:
         Sample rate (the sample times are ``k / rate_hz``, as the plant's).
     steps : int
         ``latency.plan_steps``.
+    applied : AppliedControls, optional
+        The plant's reports, when another reader of them keeps them already (the
+        controller's :class:`LatencyCompensator`); else its own, fed by :meth:`report`.
 
     Attributes
     ----------
@@ -556,13 +567,13 @@ class ControlPlanner:
         Plans made; of them, started from a reported control.
     """
 
-    def __init__(self, a: Sequence[float], rate_hz: float, steps: int = PLAN_STEPS.default
-                 ) -> None:
+    def __init__(self, a: Sequence[float], rate_hz: float, steps: int = PLAN_STEPS.default,
+                 applied: Optional[AppliedControls] = None) -> None:
         if not (math.isfinite(rate_hz) and rate_hz > 0.0):
             raise ValueError(f"rate_hz: must be a finite rate > 0, got {rate_hz}")
         self.rate = float(rate_hz)
         self.predictor = ModelPredictor(a, 1.0 / self.rate)
-        self.applied = AppliedControls(self.predictor.dt)
+        self.applied = AppliedControls(self.predictor.dt) if applied is None else applied
         self.steps = PLAN_STEPS.check(steps)
         self.reset()
 
@@ -581,7 +592,7 @@ class ControlPlanner:
         """The newest sent plan's control for sample k, if one covers it."""
         for ks, controls in reversed(self._plans):
             if ks < k:
-                return controls[min(k - ks, len(controls)) - 1]
+                return plan_entry(controls, k - ks)
         return None
 
     def first_control(self, t: float) -> float:
@@ -666,7 +677,7 @@ class HeldControl(NamedTuple):
         """The control for the period from the sample at ``t``."""
         if self.plan:
             j = int(round((t - self.plan_source) / dt))
-            entry = self.plan[min(max(j, 1), len(self.plan)) - 1]
+            entry = plan_entry(self.plan, j)
             if self.plan_source >= self.control_source:
                 return entry
             if j <= len(self.plan) and round((t - self.control_source) / dt) > 1:

@@ -309,6 +309,9 @@ def test_a_plan_without_a_report_starts_from_the_newest_plan_sent():
     np.testing.assert_allclose(seen[0], want, rtol=1e-15)
     planner.reset()
     assert planner.first_control(9 * dt) == 0.0 and planner.planned == 0
+    shared = AppliedControls(dt)                                # another reader's reports
+    shared.add(6 * dt, 4.5)
+    assert ControlPlanner([0.0, 0.0], 1.0 / dt, 3, shared).first_control(6 * dt) == 4.5
     with pytest.raises(ValueError, match="latency.plan_steps"):
         ControlPlanner([0.0], 1000.0, steps=0)
 
