@@ -22,7 +22,7 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
 from pt_ros_common.dds_profile import ENV as DDS_PROFILE_ENV, use_deep_history
 from pt_ros_common.domain import reserve_domain
@@ -390,3 +390,13 @@ def call_trigger_retry(env: RosTestEnv, service: str, attempts: int = 3,
             if i == attempts - 1:
                 raise
     raise AssertionError("unreachable")
+
+
+def raw_array(label: Optional[str], data) -> Float64MultiArray:
+    """Any Float64MultiArray, well-formed or not (a test's bad input): one dimension of
+    ``label`` over all of ``data``, or no layout at all when ``label`` is None.
+    """
+    dims = [] if label is None else [MultiArrayDimension(label=label, size=len(data),
+                                                         stride=len(data))]
+    return Float64MultiArray(layout=MultiArrayLayout(dim=dims, data_offset=0),
+                             data=[float(v) for v in data])

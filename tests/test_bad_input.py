@@ -23,7 +23,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
+from std_msgs.msg import Float64MultiArray
 
 from pt_core.config import ClosedLoopConfig, build_controller
 from pt_core.nodes import node_specs, resolve_params
@@ -31,22 +31,14 @@ from pt_core.simulate import sample_time, simulate_sampled
 from pt_ros_common.messages import make_array
 from pt_ros_common.qos import DATA_QOS
 from pt_ros_common.testing import derived_params, samples_by_time
-from ros_harness import (CONFIG, alive, diagnostics_of, spin_for, wait_diagnostics, wait_final,
-                         well_formed)
+from ros_harness import (CONFIG, alive, diagnostics_of, raw_array, spin_for, wait_diagnostics,
+                         wait_final, well_formed)
 
 STATE = ["t", "x1", "x2", "x3"]
 NAN, INF = float("nan"), float("inf")
 
 
 # -- message factories -------------------------------------------------------------------
-def _arr(label, data) -> Float64MultiArray:
-    """Any Float64MultiArray: ``label`` None gives an empty layout."""
-    dims = [] if label is None else [MultiArrayDimension(label=label, size=len(data),
-                                                         stride=len(data))]
-    return Float64MultiArray(layout=MultiArrayLayout(dim=dims, data_offset=0),
-                             data=[float(v) for v in data])
-
-
 def bad_messages(labels: list[str], t: float) -> list[tuple[Float64MultiArray, str]]:
     """Malformed messages for a topic with ``labels`` near sample time ``t``, with the cause
     each must be dropped for.
@@ -54,12 +46,12 @@ def bad_messages(labels: list[str], t: float) -> list[tuple[Float64MultiArray, s
     lab = ",".join(labels)
     good = [t] + [0.5] * (len(labels) - 1)
     return [
-        (_arr(lab, good[:-1]), "length"),                       # a value missing
-        (_arr(lab, good + [0.5]), "length"),                    # one too many
-        (_arr("t," + ",".join(f"q{i}" for i in range(len(labels) - 1)), good), "labels"),
-        (_arr(None, good), "labels"),                           # no layout at all
-        (_arr(lab, [t, NAN] + good[2:]), "non_finite"),
-        (_arr(lab, [INF] + good[1:]), "non_finite"),            # sample time Inf
+        (raw_array(lab, good[:-1]), "length"),                  # a value missing
+        (raw_array(lab, good + [0.5]), "length"),               # one too many
+        (raw_array("t," + ",".join(f"q{i}" for i in range(len(labels) - 1)), good), "labels"),
+        (raw_array(None, good), "labels"),                      # no layout at all
+        (raw_array(lab, [t, NAN] + good[2:]), "non_finite"),
+        (raw_array(lab, [INF] + good[1:]), "non_finite"),       # sample time Inf
     ]
 
 

@@ -16,12 +16,12 @@ from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray
 from lifecycle_msgs.msg import Transition
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
+from std_msgs.msg import Float64MultiArray
 
 from pt_ros_common.messages import field_labels, make_array
 from pt_ros_common.qos import DATA_QOS
 from pt_ros_common.testing import derived_params, samples_by_time
-from ros_harness import CONFIG, alive, spin_for, wait_diagnostics
+from ros_harness import CONFIG, alive, raw_array, spin_for, wait_diagnostics
 
 RATE = 100.0
 STEPS = 30
@@ -29,13 +29,6 @@ STEPS = 30
 
 def _plan(t: float, controls) -> Float64MultiArray:
     return make_array(t, list(controls), field_labels("u", len(controls)))
-
-
-def _raw(label: str | None, data) -> Float64MultiArray:
-    dims = [] if label is None else [MultiArrayDimension(label=label, size=len(data),
-                                                         stride=len(data))]
-    return Float64MultiArray(layout=MultiArrayLayout(dim=dims, data_offset=0),
-                             data=[float(v) for v in data])
 
 
 def test_the_plant_applies_each_samples_entry_of_the_newest_plan(ros):
@@ -97,11 +90,11 @@ def test_the_plant_applies_each_samples_entry_of_the_newest_plan(ros):
     pub_plan.publish(_plan(t_old + 100.0, [3000.0] * STEPS))
     spin_for(ros, 0.2)
     bad = Counter()
-    for msg, cause in ((_raw("t,u1,u2", [t_old, 7777.0, 7777.0, 7777.0]), "labels"),
-                       (_raw("t,x1", [t_old, 7777.0]), "labels"),
-                       (_raw(None, [t_old, 7777.0]), "labels"),
+    for msg, cause in ((raw_array("t,u1,u2", [t_old, 7777.0, 7777.0, 7777.0]), "labels"),
+                       (raw_array("t,x1", [t_old, 7777.0]), "labels"),
+                       (raw_array(None, [t_old, 7777.0]), "labels"),
                        (_plan(t_old, [7777.0, float("nan")]), "non_finite"),
-                       (_raw("t", [t_old]), "labels")):       # no entry at all
+                       (raw_array("t", [t_old]), "labels")):       # no entry at all
         pub_plan.publish(msg)
         bad[f"control_plan:{cause}"] += 1
         spin_for(ros, 0.2)   # in real time an input keeps the newest only: one at a time
